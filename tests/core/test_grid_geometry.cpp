@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/grid_view.hpp"
 
 namespace {
 
@@ -39,6 +40,25 @@ TEST(Lethal, InfinityAndNanAreLethal) {
   EXPECT_TRUE(offroad::is_lethal(std::nanf("")));
   EXPECT_FALSE(offroad::is_lethal(1e30f));
   EXPECT_FALSE(offroad::is_lethal(0.0f));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(GridView, IndexesRowMajorArraysByCell) {
+  offroad::GridArray<float> a(3, 4);  // 3 rows (iy), 4 columns (ix)
+  for (int iy = 0; iy < 3; ++iy)
+    for (int ix = 0; ix < 4; ++ix) a(iy, ix) = static_cast<float>(10 * iy + ix);
+  offroad::GridGeometry g;
+  g.width = 4;
+  g.height = 3;
+  g.resolution_m = 0.5;
+  const offroad::CostView view(a, g);
+  EXPECT_EQ(view(3, 2), 23.0f);
+  EXPECT_EQ(view(0, 1), 10.0f);
+  EXPECT_EQ(view.row(2)[1], 21.0f);
+  EXPECT_EQ(view.stride(), 4);
 }
 
 }  // namespace

@@ -23,7 +23,9 @@ TEST(WrapAngle, MatchesRemainderReferenceOnRandomAngles) {
     EXPECT_NEAR(turns, std::round(turns), 1e-9) << "angle " << a;
     // Against the independent reference std::remainder (range [-pi, pi]).
     const double ref = std::remainder(a, 2.0 * offroad::kPi<double>);
-    if (std::abs(std::abs(ref) - offroad::kPi<double>) > 1e-9) EXPECT_NEAR(w, ref, 1e-9);
+    if (std::abs(std::abs(ref) - offroad::kPi<double>) > 1e-9) {
+      EXPECT_NEAR(w, ref, 1e-9);
+    }
   }
 }
 

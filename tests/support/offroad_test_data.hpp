@@ -27,12 +27,12 @@ inline std::filesystem::path data_file(const std::string& relative) {
 
 /// Skips the current test with a message when the data file is absent; otherwise binds `var`.
 #define OFFROAD_REQUIRE_DATA(var, relative)                                                     \
-  const std::filesystem::path var = ::offroad::test::data_file(relative);                      \
+  const std::filesystem::path var = ::offroad::test::data_file(relative);                       \
   if (var.empty()) {                                                                            \
     GTEST_SKIP() << "shared data file '" << (relative) << "' not found (set OFFROAD_DATA_DIR)"; \
   }
 
 /// Records the seed of a randomized test in its output, so a failure can be replayed.
-#define OFFROAD_PRINT_SEED(seed) \
+#define OFFROAD_PRINT_SEED(seed)                \
   RecordProperty("seed", std::to_string(seed)); \
   std::printf("[ seed     ] %llu\n", static_cast<unsigned long long>(seed))
