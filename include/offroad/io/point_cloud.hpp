@@ -1,0 +1,96 @@
+#pragma once
+/// \file
+/// `PointCloud`: the points a file reader returns, stored as one contiguous N x 4 float buffer
+/// (x, y, z, intensity) so the mapping layer can read it through an `Eigen::Map` without copying.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "offroad/core/assert.hpp"
+
+namespace offroad {
+
+/// N points of (x, y, z, intensity) in float, row-major and contiguous: point i occupies
+/// data()[4 i .. 4 i + 3]. Intensity is 0 when the source has none.
+class PointCloud {
+ public:
+  /// The layout of the buffer seen as a matrix: one row per point, columns x, y, z, intensity.
+  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, 4, Eigen::RowMajor>;
+  using ConstMap = Eigen::Map<const Matrix>;
+
+  PointCloud() = default;
+  /// Takes ownership of an interleaved x, y, z, intensity buffer; its size must be a multiple of 4.
+  explicit PointCloud(std::vector<float> xyzi) : data_(std::move(xyzi)) {
+    OFFROAD_ASSERT(data_.size() % 4 == 0, "a PointCloud buffer holds 4 floats per point");
+  }
+
+  /// Number of points.
+  std::size_t size() const { return data_.size() / 4; }
+  bool empty() const { return data_.empty(); }
+
+  /// The points as an N x 4 row-major matrix view (no copy). Valid until the cloud is modified.
+  ConstMap points() const { return ConstMap(data_.data(), static_cast<Eigen::Index>(size()), 4); }
+  /// The x, y, z of point i as a view (no copy).
+  Eigen::Map<const Eigen::Vector3f> xyz(std::size_t i) const {
+    OFFROAD_ASSERT(i < size(), "point index out of range");
+    return Eigen::Map<const Eigen::Vector3f>(data_.data() + 4 * i);
+  }
+  float intensity(std::size_t i) const {
+    OFFROAD_ASSERT(i < size(), "point index out of range");
+    return data_[4 * i + 3];
+  }
+
+  /// The raw interleaved buffer, 4 floats per point.
+  const float* data() const { return data_.data(); }
+  const std::vector<float>& buffer() const { return data_; }
+
+  void reserve(std::size_t points) { data_.reserve(4 * points); }
+  void clear() { data_.clear(); }
+  void push_back(float x, float y, float z, float intensity = 0.0f) {
+    data_.push_back(x);
+    data_.push_back(y);
+    data_.push_back(z);
+    data_.push_back(intensity);
+  }
+
+ private:
+  std::vector<float> data_;
+};
+
+/// What a reader saw besides the points it returned.
+struct PointCloudReadStats {
+  /// Point records in the file (including the dropped ones).
+  std::size_t records = 0;
+  /// Records with x = y = z = 0 exactly, dropped: sensors write them for "no return" (a real
+  /// return at zero range is impossible).
+  std::size_t zero_points_dropped = 0;
+  /// Records kept although x, y or z is NaN or infinite: organised clouds mark "no return" so,
+  /// and the mapper skips and counts them itself, so a reader neither drops nor fails on them.
+  std::size_t non_finite_points = 0;
+};
+
+/// A reader's result: the cloud and its statistics.
+struct PointCloudRead {
+  PointCloud cloud;
+  PointCloudReadStats stats;
+};
+
+namespace detail {
+/// Shared rule of every point reader: drop and count all-zero points, count non-finite ones.
+inline void add_point(PointCloudRead& out, float x, float y, float z, float intensity) {
+  ++out.stats.records;
+  if (x == 0.0f && y == 0.0f && z == 0.0f) {
+    ++out.stats.zero_points_dropped;
+    return;
+  }
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+    ++out.stats.non_finite_points;
+  }
+  out.cloud.push_back(x, y, z, intensity);
+}
+}  // namespace detail
+
+}  // namespace offroad

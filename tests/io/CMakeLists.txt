@@ -1,0 +1,1 @@
+offroad_add_test(io test_kitti_reader.cpp)
