@@ -1,3 +1,19 @@
 # Examples and command-line tools; binaries land in build/bin/.
 add_executable(offroad_hello hello.cpp)
 target_link_libraries(offroad_hello PRIVATE offroad::offroad offroad_warnings)
+
+# PNG output shared by the tools (libpng is a dependency of the tools only, never of the library).
+find_package(PNG)
+if(NOT PNG_FOUND)
+  message(FATAL_ERROR "offroad's tools need libpng (Debian: apt install libpng-dev); "
+                      "configure with -DOFFROAD_BUILD_EXAMPLES=OFF to build without them")
+endif()
+add_library(offroad_examples_common STATIC common/png_writer.cpp)
+target_include_directories(offroad_examples_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(offroad_examples_common PUBLIC offroad::offroad PNG::PNG PRIVATE offroad_warnings)
+
+if(OFFROAD_BUILD_TESTS)
+  # offroad_add_test() comes from tests/CMakeLists.txt, which the top level reads first.
+  offroad_add_test(examples_common common/test_png_writer.cpp)
+  target_link_libraries(offroad_test_examples_common PRIVATE offroad_examples_common)
+endif()
