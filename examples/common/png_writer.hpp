@@ -16,8 +16,8 @@ namespace offroad::examples {
 
 struct Rgb {
   std::uint8_t r = 0, g = 0, b = 0;
-  friend bool operator==(const Rgb& a, const Rgb& b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
-  friend bool operator!=(const Rgb& a, const Rgb& b) { return !(a == b); }
+  friend bool operator==(const Rgb& p, const Rgb& q) { return p.r == q.r && p.g == q.g && p.b == q.b; }
+  friend bool operator!=(const Rgb& p, const Rgb& q) { return !(p == q); }
 };
 
 /// Colour of unknown (NaN) cells: a neutral grey that neither colour map produces.

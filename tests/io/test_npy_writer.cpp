@@ -36,7 +36,8 @@ TEST(NpyWriter, HeaderBytesFollowTheSpec) {
       const std::string h = offroad::npy_header_float32(rows, cols);
       EXPECT_EQ(h.size() % 64, 0u);
       EXPECT_EQ(h.back(), '\n');
-      const std::size_t header_len = static_cast<unsigned char>(h[8]) | (static_cast<unsigned char>(h[9]) << 8);
+      const auto header_len =
+          static_cast<std::size_t>(static_cast<unsigned char>(h[8]) | (static_cast<unsigned char>(h[9]) << 8));
       EXPECT_EQ(header_len + 10, h.size());
       EXPECT_NE(h.find("'shape': (" + std::to_string(rows) + ", " + std::to_string(cols) + "), }"), std::string::npos);
     }
