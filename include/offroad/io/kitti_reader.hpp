@@ -31,12 +31,13 @@ inline PointCloudRead parse_kitti_scan(const void* data, std::size_t size, const
   const auto* bytes = static_cast<const unsigned char*>(data);
   const std::size_t records = size / kRecordBytes;
   PointCloudRead out;
-  out.cloud.reserve(records);
+  detail::PointAppender append(out, records);
   for (std::size_t i = 0; i < records; ++i) {
     const unsigned char* p = bytes + i * kRecordBytes;
-    detail::add_point(out, detail::load_le_f32(p), detail::load_le_f32(p + 4), detail::load_le_f32(p + 8),
-                      detail::load_le_f32(p + 12));
+    append.add(detail::load_le_f32(p), detail::load_le_f32(p + 4), detail::load_le_f32(p + 8),
+               detail::load_le_f32(p + 12));
   }
+  append.finish();
   return out;
 }
 

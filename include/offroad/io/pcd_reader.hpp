@@ -285,14 +285,29 @@ inline PointCloudRead parse_pcd(const void* data, std::size_t size, const std::s
                            std::to_string(data_offset + complete * point_step) + " is incomplete");
     }
     const auto* base = static_cast<const unsigned char*>(data) + data_offset;
-    out.cloud.reserve(n_points);
-    for (std::size_t k = 0; k < n_points; ++k) {
-      const unsigned char* p = base + k * point_step;
-      const auto value = [&](int r) {
-        return detail::narrow_to_float(detail::load_pcd_value(p + fields[role[r]].offset, fields[role[r]]));
-      };
-      detail::add_point(out, value(0), value(1), value(2), has_intensity ? value(3) : 0.0f);
+    detail::PointAppender append(out, n_points);  // n_points <= size / point_step, checked above
+    const PcdField& fx = fields[role[0]];
+    const PcdField& fy = fields[role[1]];
+    const PcdField& fz = fields[role[2]];
+    if (fx.size == 4 && fy.size == 4 && fz.size == 4) {
+      // The common float32 layout without the per-value type dispatch.
+      for (std::size_t k = 0; k < n_points; ++k) {
+        const unsigned char* p = base + k * point_step;
+        append.add(
+            detail::load_le_f32(p + fx.offset), detail::load_le_f32(p + fy.offset), detail::load_le_f32(p + fz.offset),
+            has_intensity ? detail::narrow_to_float(detail::load_pcd_value(p + fields[role[3]].offset, fields[role[3]]))
+                          : 0.0f);
+      }
+    } else {
+      for (std::size_t k = 0; k < n_points; ++k) {
+        const unsigned char* p = base + k * point_step;
+        const auto value = [&](int r) {
+          return detail::narrow_to_float(detail::load_pcd_value(p + fields[role[r]].offset, fields[role[r]]));
+        };
+        append.add(value(0), value(1), value(2), has_intensity ? value(3) : 0.0f);
+      }
     }
+    append.finish();
     return out;
   }
 
@@ -309,8 +324,8 @@ inline PointCloudRead parse_pcd(const void* data, std::size_t size, const std::s
       position_role.push_back(r);
     }
   }
-  // Each point needs at least 2 bytes per value, which bounds the reservation on a lying header.
-  out.cloud.reserve(std::min(n_points, (size - data_offset) / (2 * values_per_point) + 1));
+  // Each point needs at least 2 bytes per value ("0 "), which bounds the size on a lying header.
+  detail::PointAppender append(out, std::min(n_points, (size - data_offset) / (2 * values_per_point) + 1));
   std::size_t read = 0;
   while (scanner.next(line)) {
     std::size_t pos = 0;
@@ -337,13 +352,14 @@ inline PointCloudRead parse_pcd(const void* data, std::size_t size, const std::s
       throw fail(here, "too few values: expected " + std::to_string(values_per_point) + " per point, found " +
                            std::to_string(found));
     }
-    detail::add_point(out, v[0], v[1], v[2], v[3]);
+    append.add(v[0], v[1], v[2], v[3]);
     ++read;
   }
   if (read != n_points) {
     throw fail(scanner.line_number() + 1, "truncated ascii data: POINTS " + std::to_string(n_points) +
                                               " declared, only " + std::to_string(read) + " found");
   }
+  append.finish();
   return out;
 }
 

@@ -48,6 +48,10 @@ class PointCloud {
   const std::vector<float>& buffer() const { return data_; }
 
   void reserve(std::size_t points) { data_.reserve(4 * points); }
+  /// Sets the number of points; new points are zero.
+  void resize(std::size_t points) { data_.resize(4 * points); }
+  /// Writable interleaved buffer (4 floats per point), for readers filling a resized cloud.
+  float* mutable_data() { return data_.data(); }
   void clear() { data_.clear(); }
   void push_back(float x, float y, float z, float intensity = 0.0f) {
     data_.push_back(x);
@@ -79,18 +83,39 @@ struct PointCloudRead {
 };
 
 namespace detail {
+
 /// Shared rule of every point reader: drop and count all-zero points, count non-finite ones.
-inline void add_point(PointCloudRead& out, float x, float y, float z, float intensity) {
-  ++out.stats.records;
-  if (x == 0.0f && y == 0.0f && z == 0.0f) {
-    ++out.stats.zero_points_dropped;
-    return;
+/// Writes into a cloud sized for the most points the input can hold, trimmed by finish().
+class PointAppender {
+ public:
+  PointAppender(PointCloudRead& out, std::size_t max_points) : out_(out) {
+    out_.cloud.resize(max_points);
+    next_ = out_.cloud.mutable_data();
+    end_ = next_ + 4 * max_points;
   }
-  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
-    ++out.stats.non_finite_points;
+  void add(float x, float y, float z, float intensity) {
+    ++out_.stats.records;
+    if (x == 0.0f && y == 0.0f && z == 0.0f) {
+      ++out_.stats.zero_points_dropped;
+      return;
+    }
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) ++out_.stats.non_finite_points;
+    OFFROAD_ASSERT(next_ != end_, "PointAppender sized too small");
+    next_[0] = x;
+    next_[1] = y;
+    next_[2] = z;
+    next_[3] = intensity;
+    next_ += 4;
   }
-  out.cloud.push_back(x, y, z, intensity);
-}
+  /// Trims the cloud to the points added.
+  void finish() { out_.cloud.resize(out_.stats.records - out_.stats.zero_points_dropped); }
+
+ private:
+  PointCloudRead& out_;
+  float* next_;
+  float* end_;
+};
+
 }  // namespace detail
 
 }  // namespace offroad

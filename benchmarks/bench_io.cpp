@@ -1,0 +1,75 @@
+// File readers and the .npy writer: parsing from memory (the part the library controls) and
+// one .npy map layer written to disk.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "offroad/io/kitti_reader.hpp"
+#include "offroad/io/npy_writer.hpp"
+#include "offroad/io/pcd_reader.hpp"
+
+namespace {
+
+constexpr int kPoints = 60000;
+
+std::string synthetic_pcd(bool binary) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<float> coord(-50.0f, 50.0f);
+  std::string out = "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH " +
+                    std::to_string(kPoints) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(kPoints) +
+                    "\nDATA " + (binary ? "binary\n" : "ascii\n");
+  char line[128];
+  for (int i = 0; i < kPoints; ++i) {
+    const float v[4] = {coord(rng), coord(rng), coord(rng) * 0.1f, coord(rng) + 50.0f};
+    if (binary) {
+      out.append(reinterpret_cast<const char*>(v), sizeof v);  // x86-64: little-endian
+    } else {
+      std::snprintf(line, sizeof line, "%.6g %.6g %.6g %.6g\n", v[0], v[1], v[2], v[3]);
+      out += line;
+    }
+  }
+  return out;
+}
+
+void BM_ParseKittiRellis(benchmark::State& state) {
+  const std::filesystem::path path =
+      std::filesystem::path(OFFROAD_DATA_DIR_DEFAULT) / "lidar" / "rellis3d_vlp32c_000104.bin";
+  if (std::string(OFFROAD_DATA_DIR_DEFAULT).empty() || !std::filesystem::exists(path)) {
+    state.SkipWithError("shared data lidar/rellis3d_vlp32c_000104.bin not found");
+    return;
+  }
+  const auto bytes = offroad::detail::read_file_bytes(path.string());
+  for (auto _ : state) {
+    auto read = offroad::parse_kitti_scan(bytes.data(), bytes.size());
+    benchmark::DoNotOptimize(read.cloud.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(bytes.size() / 16));
+}
+BENCHMARK(BM_ParseKittiRellis)->Name("IoParse/kitti_rellis_vlp32c")->Unit(benchmark::kMicrosecond);
+
+void parse_pcd_loop(benchmark::State& state, bool binary) {
+  const std::string bytes = synthetic_pcd(binary);
+  for (auto _ : state) {
+    auto read = offroad::parse_pcd(bytes.data(), bytes.size());
+    benchmark::DoNotOptimize(read.cloud.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPoints);
+}
+void BM_ParsePcdBinary(benchmark::State& state) { parse_pcd_loop(state, true); }
+void BM_ParsePcdAscii(benchmark::State& state) { parse_pcd_loop(state, false); }
+BENCHMARK(BM_ParsePcdBinary)->Name("IoParse/pcd_binary_60k")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ParsePcdAscii)->Name("IoParse/pcd_ascii_60k")->Unit(benchmark::kMicrosecond);
+
+void BM_WriteNpy(benchmark::State& state) {
+  const offroad::GridArray<float> layer = offroad::GridArray<float>::Random(512, 512);
+  const std::string path = (std::filesystem::temp_directory_path() / "offroad_bench_layer.npy").string();
+  for (auto _ : state) offroad::write_npy(path, layer);
+  std::remove(path.c_str());
+  state.SetBytesProcessed(state.iterations() * 512 * 512 * 4);
+}
+BENCHMARK(BM_WriteNpy)->Name("IoWrite/npy_512")->Unit(benchmark::kMicrosecond);
+
+}  // namespace
