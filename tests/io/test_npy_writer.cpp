@@ -140,7 +140,7 @@ TEST(NpyReader, RejectsOtherFilesWithPosition) {
     expect_parse_error([&] { offroad::read_npy_float32(path); }, {path, "byte offset", fragment});
   };
   check("magic.npy", "PK\x03\x04 not numpy", "bad magic");
-  check("short_data.npy", good.substr(0, good.size() - 1), "data has 15 bytes, shape needs 16");
+  check("short_data.npy", good.substr(0, good.size() - 1), "data has 15 bytes, shape needs 4 x 4");
   std::string f8 = good;
   f8.replace(f8.find("<f4"), 3, "<f8");
   check("f8.npy", f8, "'<f4'");
@@ -151,6 +151,33 @@ TEST(NpyReader, RejectsOtherFilesWithPosition) {
   std::string version = good;
   version[6] = '\x09';
   check("version.npy", version, "version 9");
+}
+
+TEST(NpyReader, PrefixesAndCorruptionsNeverCrash) {
+  const unsigned seed = 5150;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  const std::string full = offroad::npy_header_float32(3, 2) + std::string(24, '\x01');
+  for (std::size_t cut = 0; cut <= full.size(); ++cut) {
+    std::vector<char> bytes(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(cut));
+    try {
+      offroad::parse_npy_float32(bytes.data(), bytes.size());
+      EXPECT_EQ(cut, full.size());
+    } catch (const offroad::ParseError&) {
+      EXPECT_LT(cut, full.size());
+    }
+  }
+  std::uniform_int_distribution<std::size_t> where(0, 127);  // corrupt the header
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<char> bytes(full.begin(), full.end());
+    for (int k = 0; k < 3; ++k) bytes[where(rng)] = static_cast<char>(byte(rng));
+    try {
+      const auto a = offroad::parse_npy_float32(bytes.data(), bytes.size());
+      EXPECT_EQ(static_cast<std::size_t>(a.size()) * 4, full.size() - 128);
+    } catch (const offroad::ParseError&) {
+    }
+  }
 }
 
 }  // namespace

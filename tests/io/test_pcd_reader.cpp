@@ -180,6 +180,31 @@ TEST(PcdReader, OrganisedCloudKeepsNanAndDropsZeroPoints) {
   EXPECT_EQ(read.cloud.points()(4, 3), -4.0f);
 }
 
+TEST(PcdReader, BinaryIntegerIntensityAndDoubleXyz) {
+  // intensity I2 (sign-extended), x/y/z float64, a 3-element U1 field in between.
+  std::string bytes =
+      "FIELDS intensity x pad y z\nSIZE 2 8 1 8 8\nTYPE I F U F F\nCOUNT 1 1 3 1 1\nWIDTH 2\nDATA binary\n";
+  const auto point = [&](std::int16_t i, double x, double y, double z) {
+    bytes += static_cast<char>(static_cast<std::uint16_t>(i) & 0xff);
+    bytes += static_cast<char>(static_cast<std::uint16_t>(i) >> 8);
+    append_le_f64(bytes, x);
+    bytes += std::string("\xff\xfe\xfd", 3);
+    append_le_f64(bytes, y);
+    append_le_f64(bytes, z);
+  };
+  point(-300, 1.25, -2.5, 1e300);  // z beyond float range becomes +inf (kept, counted)
+  point(12, 0.1, 0.2, 0.3);
+  const auto read = offroad::parse_pcd(bytes.data(), bytes.size());
+  ASSERT_EQ(read.cloud.size(), 2u);
+  EXPECT_EQ(read.cloud.intensity(0), -300.0f);
+  EXPECT_EQ(read.cloud.points()(0, 0), 1.25f);
+  EXPECT_EQ(read.cloud.points()(0, 1), -2.5f);
+  EXPECT_EQ(read.cloud.points()(0, 2), std::numeric_limits<float>::infinity());
+  EXPECT_EQ(read.stats.non_finite_points, 1u);
+  EXPECT_EQ(read.cloud.xyz(1), Eigen::Vector3f(0.1f, 0.2f, 0.3f));
+  EXPECT_EQ(read.cloud.intensity(1), 12.0f);
+}
+
 TEST(PcdReader, EmptyCloudIsValid) {
   const std::string text = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n";
   EXPECT_TRUE(offroad::parse_pcd(text.data(), text.size()).cloud.empty());

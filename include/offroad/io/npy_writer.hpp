@@ -153,7 +153,7 @@ inline GridArray<float> parse_npy_float32(const void* data, std::size_t size, co
   const auto count = static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]);
   if ((size - offset) / 4 < count || (size - offset) != count * 4) {
     throw fail(offset,
-               "data has " + std::to_string(size - offset) + " bytes, shape needs " + std::to_string(count * 4));
+               "data has " + std::to_string(size - offset) + " bytes, shape needs " + std::to_string(count) + " x 4");
   }
   GridArray<float> out(static_cast<Eigen::Index>(dims[0]), static_cast<Eigen::Index>(dims[1]));
   for (std::size_t i = 0; i < count; ++i) out.data()[i] = detail::load_le_f32(bytes + offset + 4 * i);
