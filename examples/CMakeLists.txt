@@ -13,7 +13,9 @@ target_include_directories(offroad_examples_common PUBLIC "${CMAKE_CURRENT_SOURC
 target_link_libraries(offroad_examples_common PUBLIC offroad::offroad PNG::PNG PRIVATE offroad_warnings)
 
 if(OFFROAD_BUILD_TESTS)
-  # offroad_add_test() comes from tests/CMakeLists.txt, which the top level reads first.
+  # offroad_add_test() comes from tests/CMakeLists.txt, which the top level reads first;
+  # gtest_discover_tests() needs GoogleTest's module variables in this directory too.
+  include(GoogleTest)
   offroad_add_test(examples_common common/test_png_writer.cpp)
   target_link_libraries(offroad_test_examples_common PRIVATE offroad_examples_common)
 endif()
