@@ -9,4 +9,6 @@
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
+#include "offroad/planning/arc_segment_sampler.hpp"
+#include "offroad/planning/pure_pursuit.hpp"
 #include "offroad/version.hpp"

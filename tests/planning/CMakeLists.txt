@@ -1,0 +1,1 @@
+offroad_add_test(planning test_arc_segment_sampler.cpp test_pure_pursuit.cpp)
