@@ -231,8 +231,8 @@ namespace detail {
 /// Cell-traversal walkers in "cell units": u = x / resolution - origin_gx, so cell (ix, iy) is
 /// [ix, ix+1) x [iy, iy+1). Each calls visit(ix, iy) for every cell the curve passes through, in
 /// order, starting with the cell of its first point; visit returns false to stop the walk. On a
-/// stop, *stop_distance receives the curve length (cell units) from the start to the entry
-/// into the cell that stopped it. Consecutive calls may repeat a cell where one piece ends and the
+/// stop with visit.lethal set, *stop_distance receives the curve length (cell units) from the
+/// start to the entry into the cell that stopped it. Consecutive calls may repeat a cell where one piece ends and the
 /// next starts; the visitor de-duplicates.
 ///
 /// Both are exact: from the start cell to the end cell a monotone curve makes exactly
@@ -248,36 +248,40 @@ inline bool walk_line(double u0, double v0, double u1, double v1, Visit& visit, 
   const double dv = v1 - v0;
   const int sx = du >= 0.0 ? 1 : -1;
   const int sy = dv >= 0.0 ? 1 : -1;
-  int rx = std::max(0, sx * (floor_to_int(u1) - ix));
-  int ry = std::max(0, sy * (floor_to_int(v1) - iy));
+  const int nx = std::max(0, sx * (floor_to_int(u1) - ix));
+  const int ny = std::max(0, sy * (floor_to_int(v1) - iy));
   const double adu = std::abs(du);
   const double adv = std::abs(dv);
   // a, b: distances (cell units, along x and y) from the start to the next vertical and
-  // horizontal grid line. The x line comes first iff a / adu < b / adv.
-  double a = sx > 0 ? static_cast<double>(ix + 1) - u0 : u0 - static_cast<double>(ix);
-  double b = sy > 0 ? static_cast<double>(iy + 1) - v0 : v0 - static_cast<double>(iy);
+  // horizontal grid line. The x line comes first iff a / adu < b / adv, i.e. e = b adu - a adv > 0;
+  // a step in x adds 1 to a (e -= adv), a step in y adds 1 to b (e += adu).
+  const double a0 = sx > 0 ? static_cast<double>(ix + 1) - u0 : u0 - static_cast<double>(ix);
+  const double b0 = sy > 0 ? static_cast<double>(iy + 1) - v0 : v0 - static_cast<double>(iy);
   if (!visit(ix, iy)) {
     *stop_distance = 0.0;
     return false;
   }
-  double e = b * adu - a * adv;
+  double e = b0 * adu - a0 * adv;
+  int rx = nx;
+  int ry = ny;
   while (rx + ry > 0) {
+    // A branch, not masks: along the mostly-axial directions of a trajectory set the pattern is
+    // well predicted, and measured faster than a branch-free select (docs/sampler.md).
     const bool x_first = rx > 0 && (ry == 0 || e > 0.0);
-    double t;  // fraction of the segment at the crossing
     if (x_first) {
-      t = a / adu;
-      a += 1.0;
       e -= adv;
       ix += sx;
       --rx;
     } else {
-      t = b / adv;
-      b += 1.0;
       e += adu;
       iy += sy;
       --ry;
     }
     if (!visit(ix, iy)) {
+      if (!visit.lethal) return false;  // the distance is only wanted for a lethal stop
+      // Fraction of the segment at the crossing into the stopping cell.
+      const double t =
+          x_first ? (a0 + static_cast<double>(nx - rx - 1)) / adu : (b0 + static_cast<double>(ny - ry - 1)) / adv;
       *stop_distance = std::min(t, 1.0) * std::sqrt(du * du + dv * dv);
       return false;
     }
@@ -298,38 +302,44 @@ inline bool walk_arc_piece(double cu, double cv, double r, double au, double av,
     *stop_distance = 0.0;
     return false;
   }
-  // Next corner (X, Y) relative to the centre, f = |corner - centre|^2 - r^2 and the increments
-  // of f for a step in x or y (so a step costs two additions).
-  double dx = static_cast<double>(ix + (sx > 0 ? 1 : 0)) - cu;
-  double dy = static_cast<double>(iy + (sy > 0 ? 1 : 0)) - cv;
-  double f = dx * dx + dy * dy - r * r;
-  double gx = 2.0 * sx * dx + 1.0;
-  double gy = 2.0 * sy * dy + 1.0;
-  // Moving away from the centre's row (sy == qy) the vertical line comes first iff the corner is
-  // outside the circle; moving towards it, iff it is inside.
+  // Next corner (X, Y) relative to the centre and f = |corner - centre|^2 - r^2. Moving away
+  // from the centre's row (sy == qy) the vertical line comes first iff the corner is outside the
+  // circle; moving towards it, iff it is inside: so x comes first iff flip * f > 0. A step in x
+  // moves the corner by sx, adding gx = 2 sx dx + 1 to f (and 2 to gx); likewise in y.
+  const double dx = static_cast<double>(ix + (sx > 0 ? 1 : 0)) - cu;
+  const double dy = static_cast<double>(iy + (sy > 0 ? 1 : 0)) - cv;
   const double flip = sy == qy ? 1.0 : -1.0;
+  double f = flip * (dx * dx + dy * dy - r * r);
+  double gx = flip * (2.0 * sx * dx + 1.0);
+  double gy = flip * (2.0 * sy * dy + 1.0);
+  const double two = 2.0 * flip;
+  const int nx = rx;
+  const int ny = ry;
   while (rx + ry > 0) {
-    const bool x_first = rx > 0 && (ry == 0 || flip * f > 0.0);
-    double cross_x;  // crossing point relative to the centre
-    double cross_y;
+    const bool x_first = rx > 0 && (ry == 0 || f > 0.0);
     if (x_first) {
-      cross_x = dx;
-      cross_y = qy * std::sqrt(std::max(0.0, r * r - dx * dx));
       f += gx;
-      gx += 2.0;
-      dx += sx;
+      gx += two;
       ix += sx;
       --rx;
     } else {
-      cross_y = dy;
-      cross_x = qx * std::sqrt(std::max(0.0, r * r - dy * dy));
       f += gy;
-      gy += 2.0;
-      dy += sy;
+      gy += two;
       iy += sy;
       --ry;
     }
     if (!visit(ix, iy)) {
+      if (!visit.lethal) return false;
+      // Crossing point into the stopping cell, relative to the centre.
+      double cross_x;
+      double cross_y;
+      if (x_first) {
+        cross_x = dx + static_cast<double>(sx * (nx - rx - 1));
+        cross_y = qy * std::sqrt(std::max(0.0, r * r - cross_x * cross_x));
+      } else {
+        cross_y = dy + static_cast<double>(sy * (ny - ry - 1));
+        cross_x = qx * std::sqrt(std::max(0.0, r * r - cross_y * cross_y));
+      }
       const double ax = au - cu;
       const double ay = av - cv;
       const double angle = std::atan2(std::abs(ax * cross_y - ay * cross_x), ax * cross_x + ay * cross_y);
@@ -345,6 +355,10 @@ inline bool walk_arc_piece(double cu, double cv, double r, double au, double av,
 template <typename Visit>
 inline bool walk_arc(double cu, double cv, double r, double phi0, double sweep, double au, double av, double bu,
                      double bv, Visit& visit, double* stop_distance) {
+  // Beyond ~1e7 cells of radius |corner - centre|^2 - r^2 loses its precision to cancellation;
+  // such an arc is a line to within L^2 / (8 r) < 1e-3 cells for any trajectory shorter than 300
+  // cells (60 m at 0.2 m), so walk it as one.
+  if (!(r < 1e7)) return walk_line(au, av, bu, bv, visit, stop_distance);
   constexpr double kHalfPi = kPi<double> / 2.0;
   const bool ccw = sweep > 0.0;
   const double q0 = phi0 / kHalfPi;
@@ -417,6 +431,7 @@ class ArcSegmentSampler {
     heap_.reserve(static_cast<std::size_t>(params_.keep_best));
     free_length_.resize(size());
     other_cost_.resize(size());
+    terms_.resize(size());
     partial_map_.resize(size());
     order_.resize(size());
   }
@@ -581,6 +596,7 @@ class ArcSegmentSampler {
     std::vector<Eigen::Vector2i> cells;
     struct Collect {
       std::vector<Eigen::Vector2i>* out;
+      bool lethal = false;
       bool operator()(int ix, int iy) {
         const Eigen::Vector2i c(ix, iy);
         if (std::find(out->begin(), out->end(), c) == out->end()) out->push_back(c);
@@ -818,9 +834,11 @@ class ArcSegmentSampler {
                                 0.0,
                                 false};
     const std::size_t n = trajectories_.size();
+    // Pass 1: the non-map terms from the closed-form end poses. They bound each total from
+    // below (map costs are >= 0), so scoring the trajectories with the smallest ones first gives a
+    // tight bound early and lets branch and bound skip most of the rest.
     for (std::size_t i = 0; i < n; ++i) {
       const ArcTrajectory& traj = trajectories_[i];
-      // Non-map terms first (closed-form end pose): they bound the total from below.
       const double ex = pose.x + c * traj.end.x - s * traj.end.y;
       const double ey = pose.y + s * traj.end.x + c * traj.end.y;
       const double dx = target.point.x() - ex;
@@ -829,17 +847,28 @@ class ArcSegmentSampler {
       const double reference = bearing && dist > 0.0 ? std::atan2(dy, dx) : target.heading_rad;
       double herr = pose.yaw + traj.end.yaw - reference;
       herr -= kTwoPi * static_cast<double>(floor_to_int<std::int64_t>(herr / kTwoPi + 0.5));
-      ArcCandidate cand;
-      cand.index = static_cast<int>(i);
-      cand.cost.curvature = alpha * traj.omega_rps;
-      cand.cost.distance = beta * dist;
-      cand.cost.heading = gamma * std::abs(herr);
-      cand.cost.distance_m = dist;
-      cand.cost.heading_error_rad = herr;
-      const double other = cand.cost.curvature + cand.cost.distance + cand.cost.heading;
-      other_cost_[i] = other;
+      ArcCostTerms& terms = terms_[i];
+      terms.map = 0.0;
+      terms.curvature = alpha * traj.omega_rps;
+      terms.distance = beta * dist;
+      terms.heading = gamma * std::abs(herr);
+      terms.distance_m = dist;
+      terms.heading_error_rad = herr;
+      other_cost_[i] = terms.curvature + terms.distance + terms.heading;
       free_length_[i] = 0.0;
       partial_map_[i] = 0.0;
+      order_[i] = static_cast<int>(i);
+    }
+    const std::size_t seed = std::min(n, keep);
+    std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(seed), order_.end(),
+                     [this](int a, int b) {
+                       return other_cost_[static_cast<std::size_t>(a)] < other_cost_[static_cast<std::size_t>(b)];
+                     });
+
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(order_[k]);
+      const ArcTrajectory& traj = trajectories_[i];
+      const double other = other_cost_[i];
       if (other > bound) {
         ++result_.pruned;
         continue;
@@ -866,6 +895,9 @@ class ArcSegmentSampler {
       }
       ++result_.completed;
       free_length_[i] = speed_mps_ * params_.horizon_s;
+      ArcCandidate cand;
+      cand.index = static_cast<int>(i);
+      cand.cost = terms_[i];
       cand.cost.map = visit.sum;
       cand.cost.total = visit.sum + other;
       cand.free_length_m = free_length_[i];
@@ -956,6 +988,7 @@ class ArcSegmentSampler {
   std::vector<ArcCandidate> heap_;
   std::vector<double> free_length_;
   std::vector<double> other_cost_;
+  std::vector<ArcCostTerms> terms_;
   std::vector<double> partial_map_;
   std::vector<int> order_;
   std::vector<std::uint32_t> stamp_;
