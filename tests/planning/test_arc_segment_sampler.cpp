@@ -404,6 +404,13 @@ TEST(ArcSegmentSampler, ScoresMatchNaiveScorerAndPruningIsExact) {
     all_params.curvature_weight = 3.0;
     all_params.distance_weight = 2.0;
     all_params.heading_weight = 4.0;
+    all_params.remove_duplicates = trial != 2;  // duplicates share a prefix-tree walk too
+    if (trial == 1) {
+      all_params.omega_samples = 4;
+      all_params.t1_samples = 3;
+      all_params.t2_samples = 5;
+      all_params.max_omega_rps = 2.5;
+    }
     ArcSegmentSampler all(all_params);
     ArcSegmentSamplerParams top_params = all_params;
     top_params.keep_best = 10;
@@ -592,8 +599,10 @@ TEST(ArcSegmentSampler, AllLethalGivesLeastBadAndSlowDown) {
         break;
       }
     }
-    if (i == r.best.index) {
-      EXPECT_NEAR(r.best.free_length_m, free, 0.003);
+    for (const auto& cand : r.candidates) {
+      if (cand.index == i) {
+        EXPECT_NEAR(cand.free_length_m, free, 0.003) << "trajectory " << i;
+      }
     }
     best_free = std::max(best_free, free);
   }

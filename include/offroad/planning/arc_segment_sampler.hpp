@@ -434,6 +434,7 @@ class ArcSegmentSampler {
     terms_.resize(size());
     partial_map_.resize(size());
     order_.resize(size());
+    evaluated_.resize(size());
   }
 
   const ArcSegmentSamplerParams& params() const { return params_; }
@@ -480,6 +481,49 @@ class ArcSegmentSampler {
         s += seg.length_m;
       }
       traj.end = p;
+    }
+    // The shared-prefix tree: A1 nodes along the first arc, leaves at the end of the straight.
+    for (TreeGroup& group : tree_groups_) {
+      const double w1 = group.omega1_rps;
+      const double r1 = w1 == 0.0 ? 0.0 : v / w1;  // signed
+      group.center_x_m = 0.0;
+      group.center_y_m = r1;
+      group.radius_m = std::abs(r1);
+      for (int k = 0; k < group.node_count; ++k) {
+        TreeNode& node = tree_nodes_[static_cast<std::size_t>(group.first_node + k)];
+        node.distance_m = v * node.t1_s;
+        if (w1 == 0.0) {
+          node.pose = {node.distance_m, 0.0, 0.0};
+        } else {
+          const double yaw = w1 * node.t1_s;
+          node.pose = {r1 * std::sin(yaw), r1 - r1 * std::cos(yaw), yaw};
+          node.angle_rad = yaw + (w1 > 0.0 ? -0.5 : 0.5) * kPi<double>;
+        }
+        for (int j = 0; j < node.leaf_count; ++j) {
+          TreeLeaf& leaf = tree_leaves_[static_cast<std::size_t>(node.first_leaf + j)];
+          const double d2 = v * leaf.t2_s;
+          leaf.distance_m = node.distance_m + d2;
+          leaf.start = {node.pose.x + d2 * std::cos(node.pose.yaw), node.pose.y + d2 * std::sin(node.pose.yaw),
+                        node.pose.yaw};
+          const double w3 = -w1;
+          leaf.sweep_rad = w3 * leaf.t3_s;
+          if (w3 == 0.0 || leaf.t3_s == 0.0) {
+            leaf.radius_m = 0.0;
+            const double d3 = v * leaf.t3_s;
+            leaf.end_x_m = leaf.start.x + d3 * std::cos(leaf.start.yaw);
+            leaf.end_y_m = leaf.start.y + d3 * std::sin(leaf.start.yaw);
+          } else {
+            const double r3 = v / w3;
+            leaf.radius_m = std::abs(r3);
+            leaf.center_x_m = leaf.start.x - r3 * std::sin(leaf.start.yaw);
+            leaf.center_y_m = leaf.start.y + r3 * std::cos(leaf.start.yaw);
+            leaf.angle_rad = leaf.start.yaw + (w3 > 0.0 ? -0.5 : 0.5) * kPi<double>;
+            const double yaw = leaf.start.yaw + leaf.sweep_rad;
+            leaf.end_x_m = leaf.center_x_m + r3 * std::sin(yaw);
+            leaf.end_y_m = leaf.center_y_m - r3 * std::cos(yaw);
+          }
+        }
+      }
     }
   }
 
@@ -652,13 +696,25 @@ class ArcSegmentSampler {
       const double first_sign = family == ArcFamily::kRightStraightLeft ? -1.0 : 1.0;
       for (int io = 0; io < params_.omega_samples; ++io) {
         const double omega = linspace(params_.max_omega_rps, params_.omega_samples, io, true);
+        TreeGroup group;
+        group.omega1_rps = first_sign * omega;
+        group.first_node = static_cast<int>(tree_nodes_.size());
         for (int i1 = 0; i1 < params_.t1_samples; ++i1) {
           const double t1 = linspace(T, params_.t1_samples, i1, false);
+          if (T - t1 < -eps) continue;
+          TreeNode node;
+          node.t1_s = t1;
+          node.first_leaf = static_cast<int>(tree_leaves_.size());
           for (int i2 = 0; i2 < params_.t2_samples; ++i2) {
             const double t2 = linspace(T, params_.t2_samples, i2, false);
             double t3 = T - t1 - t2;
             if (t3 < -eps) continue;
             t3 = std::max(0.0, t3);
+            TreeLeaf leaf;
+            leaf.t2_s = t2;
+            leaf.t3_s = t3;
+            tree_leaves_.push_back(leaf);
+            ++node.leaf_count;
             // Canonical control sequence: drop empty pieces, merge equal neighbours.
             std::array<std::pair<double, double>, 3> seq{};
             int count = 0;
@@ -687,6 +743,7 @@ class ArcSegmentSampler {
               if (seen) continue;
             }
             keys.push_back(key);
+            tree_leaves_.back().trajectory = static_cast<int>(trajectories_.size());
             ArcTrajectory traj;
             traj.family = family;
             traj.omega_index = io;
@@ -706,7 +763,22 @@ class ArcSegmentSampler {
             }
             trajectories_.push_back(traj);
           }
+          tree_nodes_.push_back(node);
+          ++group.node_count;
         }
+        // Suffix counts let the walk stop where no trajectory of the set remains.
+        for (int k = group.node_count - 1; k >= 0; --k) {
+          TreeNode& nd = tree_nodes_[static_cast<std::size_t>(group.first_node + k)];
+          int in_node = 0;
+          for (int j = nd.leaf_count - 1; j >= 0; --j) {
+            TreeLeaf& lf = tree_leaves_[static_cast<std::size_t>(nd.first_leaf + j)];
+            in_node += lf.trajectory >= 0 ? 1 : 0;
+            lf.members_from = in_node;
+          }
+          group.members += in_node;
+          nd.members_from = group.members;
+        }
+        tree_groups_.push_back(group);
       }
     }
   }
@@ -716,7 +788,10 @@ class ArcSegmentSampler {
     // A trajectory (length <= V_max * T) stays within this many cells of the start cell.
     window_half_ = static_cast<int>(std::ceil(params_.max_speed_mps * params_.horizon_s / resolution_m)) + 2;
     window_width_ = 2 * window_half_ + 1;
-    stamp_.assign(static_cast<std::size_t>(window_width_) * static_cast<std::size_t>(window_width_), 0u);
+    const std::size_t cells = static_cast<std::size_t>(window_width_) * static_cast<std::size_t>(window_width_);
+    stamp_.assign(cells, 0u);
+    mark_.assign(cells, std::uint8_t{0});
+    mark_stack_.assign(cells, 0);  // a path marks each window cell at most once
     epoch_ = 0;
     window_resolution_m_ = resolution_m;
   }
@@ -767,6 +842,49 @@ class ArcSegmentSampler {
       }
       sum += static_cast<double>(c);
       return !(sum > bound);
+    }
+  };
+
+  // Per-cell visitor of the prefix-tree walk: a cell counts once along the current root-to-leaf
+  // path (marks, undone by unwind() when the walk backs up), stops on a lethal cell or the bound.
+  template <bool kChecked>
+  struct MarkVisitor {
+    const float* data;
+    std::ptrdiff_t stride;
+    int width;
+    int height;
+    float outside;
+    std::uint8_t* mark;
+    int* stack;
+    int top;
+    int window_x0;
+    int window_y0;
+    int window_width;
+    double sum;
+    double bound;
+    bool lethal;
+
+    bool operator()(int ix, int iy) {
+      const int w = (iy - window_y0) * window_width + (ix - window_x0);
+      if (mark[w] != 0) return true;
+      float c;
+      if constexpr (kChecked) {
+        c = (ix >= 0 && iy >= 0 && ix < width && iy < height) ? data[static_cast<std::ptrdiff_t>(iy) * stride + ix]
+                                                              : outside;
+      } else {
+        c = data[static_cast<std::ptrdiff_t>(iy) * stride + ix];
+      }
+      if (!(c < kLethalCost)) {
+        lethal = true;
+        return false;
+      }
+      mark[w] = 1;
+      stack[top++] = w;
+      sum += static_cast<double>(c);
+      return !(sum > bound);
+    }
+    void unwind(int to) {
+      while (top > to) mark[stack[--top]] = 0;
     }
   };
 
@@ -859,15 +977,37 @@ class ArcSegmentSampler {
       partial_map_[i] = 0.0;
       order_[i] = static_cast<int>(i);
     }
-    const std::size_t seed = std::min(n, keep);
+    const std::size_t seed = std::min({n, keep, kMaxSeeds});
     std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(seed), order_.end(),
                      [this](int a, int b) {
                        return other_cost_[static_cast<std::size_t>(a)] < other_cost_[static_cast<std::size_t>(b)];
                      });
 
-    for (std::size_t k = 0; k < n; ++k) {
+    auto offer = [&](std::size_t i, double map_sum) {
+      ++result_.completed;
+      free_length_[i] = speed_mps_ * params_.horizon_s;
+      ArcCandidate cand;
+      cand.index = static_cast<int>(i);
+      cand.cost = terms_[i];
+      cand.cost.map = map_sum;
+      cand.cost.total = map_sum + other_cost_[i];
+      cand.free_length_m = free_length_[i];
+      if (heap_.size() < keep) {
+        heap_.push_back(cand);
+        std::push_heap(heap_.begin(), heap_.end(), heap_less);
+      } else if (heap_less(cand, heap_.front())) {
+        std::pop_heap(heap_.begin(), heap_.end(), heap_less);
+        heap_.back() = cand;
+        std::push_heap(heap_.begin(), heap_.end(), heap_less);
+      }
+      if (heap_.size() == keep) bound = heap_.front().cost.total;
+    };
+
+    // Pass 2: the seeds, each walked on its own.
+    std::fill(evaluated_.begin(), evaluated_.end(), std::uint8_t{0});
+    for (std::size_t k = 0; k < seed; ++k) {
       const auto i = static_cast<std::size_t>(order_[k]);
-      const ArcTrajectory& traj = trajectories_[i];
+      evaluated_[i] = 1;
       const double other = other_cost_[i];
       if (other > bound) {
         ++result_.pruned;
@@ -882,35 +1022,151 @@ class ArcSegmentSampler {
       visit.bound = bound - other;
       visit.lethal = false;
       double stop = 0.0;
-      const bool completed = walk_trajectory(traj, pose, c, s, g, visit, &stop);
+      const bool completed = walk_trajectory(trajectories_[i], pose, c, s, g, visit, &stop);
       partial_map_[i] = visit.sum;
-      if (!completed) {
-        if (visit.lethal) {
-          ++result_.lethal;
-          free_length_[i] = stop;
-        } else {
-          ++result_.pruned;
-        }
-        continue;
+      if (completed) {
+        offer(i, visit.sum);
+      } else if (visit.lethal) {
+        ++result_.lethal;
+        free_length_[i] = stop;
+      } else {
+        ++result_.pruned;
       }
-      ++result_.completed;
-      free_length_[i] = speed_mps_ * params_.horizon_s;
-      ArcCandidate cand;
-      cand.index = static_cast<int>(i);
-      cand.cost = terms_[i];
-      cand.cost.map = visit.sum;
-      cand.cost.total = visit.sum + other;
-      cand.free_length_m = free_length_[i];
-      if (heap_.size() < keep) {
-        heap_.push_back(cand);
-        std::push_heap(heap_.begin(), heap_.end(), heap_less);
-      } else if (heap_less(cand, heap_.front())) {
-        std::pop_heap(heap_.begin(), heap_.end(), heap_less);
-        heap_.back() = cand;
-        std::push_heap(heap_.begin(), heap_.end(), heap_less);
-      }
-      if (heap_.size() == keep) bound = heap_.front().cost.total;
     }
+
+    // Pass 3: all the others over the prefix tree. A trajectory's cells are the union of its
+    // A1 prefix, straight prefix and A3; walking the tree depth first walks each shared prefix
+    // once (about 2.5x fewer cell steps than walking every trajectory) while marks keep "each
+    // cell once" exact along every root-to-leaf path.
+    const double inf = std::numeric_limits<double>::infinity();
+    const double inv_res = 1.0 / g.resolution_m;
+    const double res = g.resolution_m;
+    const double ou = static_cast<double>(g.origin_gx);
+    const double ov = static_cast<double>(g.origin_gy);
+    auto to_u = [&](double x, double y) { return (pose.x + c * x - s * y) * inv_res - ou; };
+    auto to_v = [&](double x, double y) { return (pose.y + s * x + c * y) * inv_res - ov; };
+    MarkVisitor<kChecked> mv{costs.data(),
+                             costs.stride(),
+                             g.width,
+                             g.height,
+                             params_.outside_map_cost,
+                             mark_.data(),
+                             mark_stack_.data(),
+                             0,
+                             pc.x() - window_half_,
+                             pc.y() - window_half_,
+                             window_width_,
+                             0.0,
+                             inf,
+                             false};
+    auto lethal_leaf = [&](int t, double free_m, double partial) {
+      if (t < 0) return;
+      const auto i = static_cast<std::size_t>(t);
+      if (evaluated_[i] != 0) return;
+      ++result_.lethal;
+      free_length_[i] = free_m;
+      partial_map_[i] = partial;
+    };
+    const double u0 = to_u(0.0, 0.0);
+    const double v0 = to_v(0.0, 0.0);
+    for (const TreeGroup& group : tree_groups_) {
+      if (group.members == 0) continue;
+      mv.unwind(0);
+      mv.sum = 0.0;
+      mv.bound = inf;
+      mv.lethal = false;
+      const double cu1 = to_u(group.center_x_m, group.center_y_m);
+      const double cv1 = to_v(group.center_x_m, group.center_y_m);
+      const double r1 = group.radius_m * inv_res;
+      double a1_lethal_at = mv(floor_to_int(u0), floor_to_int(v0)) ? -1.0 : 0.0;
+      for (int k = 0; k < group.node_count; ++k) {
+        const TreeNode& node = tree_nodes_[static_cast<std::size_t>(group.first_node + k)];
+        if (node.members_from == 0) break;
+        if (a1_lethal_at < 0.0 && k > 0) {
+          const TreeNode& prev = tree_nodes_[static_cast<std::size_t>(group.first_node + k - 1)];
+          const double au = to_u(prev.pose.x, prev.pose.y);
+          const double av = to_v(prev.pose.x, prev.pose.y);
+          const double bu = to_u(node.pose.x, node.pose.y);
+          const double bv = to_v(node.pose.x, node.pose.y);
+          double d = 0.0;
+          const bool ok = group.omega1_rps == 0.0
+                              ? detail::walk_line(au, av, bu, bv, mv, &d)
+                              : detail::walk_arc(cu1, cv1, r1, prev.angle_rad + pose.yaw,
+                                                 group.omega1_rps * (node.t1_s - prev.t1_s), au, av, bu, bv, mv, &d);
+          if (!ok) a1_lethal_at = prev.distance_m + std::min(d * res, node.distance_m - prev.distance_m);
+        }
+        if (a1_lethal_at >= 0.0) {  // every leaf from this node on shares the lethal prefix
+          for (int k2 = k; k2 < group.node_count; ++k2) {
+            const TreeNode& n2 = tree_nodes_[static_cast<std::size_t>(group.first_node + k2)];
+            for (int j = 0; j < n2.leaf_count; ++j)
+              lethal_leaf(tree_leaves_[static_cast<std::size_t>(n2.first_leaf + j)].trajectory, a1_lethal_at, mv.sum);
+          }
+          break;
+        }
+        const int top1 = mv.top;
+        const double sum1 = mv.sum;
+        double straight_lethal_at = -1.0;
+        for (int j = 0; j < node.leaf_count; ++j) {
+          const TreeLeaf& leaf = tree_leaves_[static_cast<std::size_t>(node.first_leaf + j)];
+          if (leaf.members_from == 0) break;
+          if (straight_lethal_at < 0.0 && j > 0) {
+            const TreeLeaf& prev = tree_leaves_[static_cast<std::size_t>(node.first_leaf + j - 1)];
+            double d = 0.0;
+            if (!detail::walk_line(to_u(prev.start.x, prev.start.y), to_v(prev.start.x, prev.start.y),
+                                   to_u(leaf.start.x, leaf.start.y), to_v(leaf.start.x, leaf.start.y), mv, &d)) {
+              straight_lethal_at = prev.distance_m + std::min(d * res, leaf.distance_m - prev.distance_m);
+            }
+          }
+          if (straight_lethal_at >= 0.0) {
+            for (int j2 = j; j2 < node.leaf_count; ++j2)
+              lethal_leaf(tree_leaves_[static_cast<std::size_t>(node.first_leaf + j2)].trajectory, straight_lethal_at,
+                          mv.sum);
+            break;
+          }
+          if (leaf.trajectory < 0) continue;
+          const auto i = static_cast<std::size_t>(leaf.trajectory);
+          if (evaluated_[i] != 0) continue;
+          const double other = other_cost_[i];
+          if (other + mv.sum > bound) {
+            ++result_.pruned;
+            continue;
+          }
+          const int top2 = mv.top;
+          const double sum2 = mv.sum;
+          mv.bound = bound - other;
+          double d = 0.0;
+          bool ok = true;
+          if (leaf.t3_s > 0.0) {
+            const double au = to_u(leaf.start.x, leaf.start.y);
+            const double av = to_v(leaf.start.x, leaf.start.y);
+            const double bu = to_u(leaf.end_x_m, leaf.end_y_m);
+            const double bv = to_v(leaf.end_x_m, leaf.end_y_m);
+            ok = leaf.radius_m == 0.0
+                     ? detail::walk_line(au, av, bu, bv, mv, &d)
+                     : detail::walk_arc(to_u(leaf.center_x_m, leaf.center_y_m), to_v(leaf.center_x_m, leaf.center_y_m),
+                                        leaf.radius_m * inv_res, leaf.angle_rad + pose.yaw, leaf.sweep_rad, au, av, bu,
+                                        bv, mv, &d);
+          }
+          if (ok) {
+            offer(i, mv.sum);
+          } else if (mv.lethal) {
+            ++result_.lethal;
+            free_length_[i] = leaf.distance_m + std::min(d * res, speed_mps_ * leaf.t3_s);
+            partial_map_[i] = mv.sum;
+          } else {
+            ++result_.pruned;
+          }
+          mv.unwind(top2);
+          mv.sum = sum2;
+          mv.bound = inf;
+          mv.lethal = false;
+        }
+        mv.unwind(top1);
+        mv.sum = sum1;
+        mv.lethal = false;
+      }
+    }
+    mv.unwind(0);
   }
 
   void finish() {
@@ -976,12 +1232,54 @@ class ArcSegmentSampler {
   }
 
   static constexpr double kMaxCellOffset = 1e8;
+  // Trajectories scored on their own before the tree walk, to set the branch-and-bound bound.
+  static constexpr std::size_t kMaxSeeds = 32;
+
+  // The set as a tree of shared prefixes, per (family, omega): the first arc A1 with a node at
+  // every T1 sample, from each node the straight with a leaf at every T2 sample, and from each
+  // leaf the last arc A3. Every trajectory of the set is one leaf (duplicates have trajectory -1).
+  struct TreeLeaf {
+    int trajectory = -1;
+    double t2_s = 0.0;
+    double t3_s = 0.0;
+    double distance_m = 0.0;  // arc length at `start`
+    Pose2d start;             // end of the straight, start of A3 (vehicle frame)
+    double center_x_m = 0.0;  // A3 (radius 0: a straight piece, or no A3)
+    double center_y_m = 0.0;
+    double radius_m = 0.0;
+    double angle_rad = 0.0;  // of `start` about the centre
+    double sweep_rad = 0.0;
+    double end_x_m = 0.0;
+    double end_y_m = 0.0;
+    int members_from = 0;  // trajectories at this leaf and the following ones of its node
+  };
+  struct TreeNode {
+    double t1_s = 0.0;
+    double distance_m = 0.0;
+    Pose2d pose;             // end of A1 after t1_s
+    double angle_rad = 0.0;  // of `pose` about the A1 centre
+    int first_leaf = 0;
+    int leaf_count = 0;
+    int members_from = 0;  // trajectories in this node and the following ones of its group
+  };
+  struct TreeGroup {
+    double omega1_rps = 0.0;
+    double center_x_m = 0.0;
+    double center_y_m = 0.0;
+    double radius_m = 0.0;
+    int first_node = 0;
+    int node_count = 0;
+    int members = 0;
+  };
 
   ArcSegmentSamplerParams params_;
   PurePursuit pursuit_;
   double speed_mps_ = 0.0;
   std::vector<ArcTrajectory> trajectories_;
   std::vector<ArcSegment> segments_;
+  std::vector<TreeGroup> tree_groups_;
+  std::vector<TreeNode> tree_nodes_;
+  std::vector<TreeLeaf> tree_leaves_;
 
   // Scratch for evaluate(), sized at construction (or at the first call at a resolution).
   ArcSamplerResult result_;
@@ -991,6 +1289,9 @@ class ArcSegmentSampler {
   std::vector<ArcCostTerms> terms_;
   std::vector<double> partial_map_;
   std::vector<int> order_;
+  std::vector<std::uint8_t> evaluated_;
+  std::vector<std::uint8_t> mark_;
+  std::vector<int> mark_stack_;
   std::vector<std::uint32_t> stamp_;
   std::uint32_t epoch_ = 0;
   double window_resolution_m_ = 0.0;
