@@ -422,13 +422,15 @@ inline bool walk_arc(double cu, double cv, double r, double phi0, double sweep, 
 /// Not thread-safe: one sampler per thread.
 class ArcSegmentSampler {
  public:
+  /// Validates `params` (InvalidParameter naming the field) and builds the set at params.speed_mps.
   explicit ArcSegmentSampler(const ArcSegmentSamplerParams& params = {})
       : params_(params), pursuit_(make_pursuit(params)) {
     params_.validate();
     build_controls();
     set_speed(params_.speed_mps);
-    result_.candidates.reserve(static_cast<std::size_t>(params_.keep_best));
-    heap_.reserve(static_cast<std::size_t>(params_.keep_best));
+    const std::size_t keep = std::min(size(), static_cast<std::size_t>(params_.keep_best));
+    result_.candidates.reserve(keep);
+    heap_.reserve(keep);
     free_length_.resize(size());
     other_cost_.resize(size());
     terms_.resize(size());
