@@ -1038,7 +1038,7 @@ class ArcSegmentSampler {
 
     // Pass 3: all the others over the prefix tree. A trajectory's cells are the union of its
     // A1 prefix, straight prefix and A3; walking the tree depth first walks each shared prefix
-    // once (about 2.5x fewer cell steps than walking every trajectory) while marks keep "each
+    // once (about half the cell visits of walking every trajectory) while marks keep "each
     // cell once" exact along every root-to-leaf path.
     const double inf = std::numeric_limits<double>::infinity();
     const double inv_res = 1.0 / g.resolution_m;
