@@ -14,4 +14,6 @@
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/io/pcd_reader.hpp"
 #include "offroad/io/point_cloud.hpp"
+#include "offroad/planning/arc_segment_sampler.hpp"
+#include "offroad/planning/pure_pursuit.hpp"
 #include "offroad/version.hpp"
