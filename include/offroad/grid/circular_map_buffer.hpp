@@ -1,0 +1,336 @@
+#pragma once
+/// \file
+/// `CircularMapBuffer`: the ring of the last n scans (paper, "Map Storage" and "Map Processing")
+/// and their fusion
+///
+///     H[x,y] = Σ h_i c_i f(i) / Σ c_i f(i),   f(i) = (n - i) / n,   i = 0 the newest scan,
+///
+/// for max height, min height and obstacle, at a cost that does not grow with n.
+///
+/// How: with j the absolute index of a scan and t that of the newest, f(i) ∝ w(j) = n - (t - j),
+/// so Σ w(j) x_j = (n - t) A + B with A = Σ x_j and B = Σ j x_j over the window. A and B change
+/// only in the cells a new scan observes (+) and the cells the scan leaving the window had
+/// observed (-); the weighted value is formed when it is read. Counts and obstacle sums are exact
+/// integers; height sums are doubles, reset exactly to 0 whenever a cell's count returns to 0, and
+/// j is rebased every `rebase_interval_scans` so that B stays small (drift guard; the 10,000-scan
+/// test compares against the naive O(n) fusion).
+///
+/// Design (instead of `CircularMapBuffer<Layers, n>`): n is a runtime parameter because it is a
+/// tuning value read from configuration and, with the A/B sums, nothing in the hot path depends
+/// on it, so a compile-time n would buy nothing. The ring holds each scan as the list of cells it
+/// observed with their values (12-16 bytes per observed cell rather than 4 dense N² layers: 2 MB
+/// instead of 42 MB at n = 10, 512²). A move of the ROI clears the leaving cells of the sums once
+/// and stamps them with the newest scan index, so older ring entries for those cells are
+/// recognised as cleared when they leave the window: the ROI clear applies to all n scans at a
+/// cost independent of n.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "offroad/core/assert.hpp"
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/grid/grid_index.hpp"
+#include "offroad/grid/scan_layers.hpp"
+#include "offroad/grid/wrapping_grid_map.hpp"
+
+namespace offroad {
+
+/// Configuration of a CircularMapBuffer.
+struct CircularMapBufferParams {
+  /// Map size, resolution and ROI (must match the ScanLayers pushed into the buffer).
+  WrappingGridParams grid{};
+  /// n: the number of scans fused (the newest has weight n/n, the oldest 1/n).
+  int scans = 10;
+  /// Every this many scans the scan index origin is moved to the oldest scan (a pass over the
+  /// map), keeping the B sums small.
+  int rebase_interval_scans = 4096;
+
+  void validate() const {
+    grid.validate();
+    require(scans >= 1 && scans <= 1000, "scans", "must be in [1, 1000]");
+    require(rebase_interval_scans >= 1 && rebase_interval_scans <= 1000000, "rebase_interval_scans",
+            "must be in [1, 1000000]");
+  }
+};
+
+/// The fused, vehicle-centred layers (design.md §4 layout, element (iy, ix)).
+struct FusedLayers {
+  GridArray<float> max_height_m;  ///< NaN where no scan in the window observed the cell
+  GridArray<float> min_height_m;  ///< NaN where unobserved
+  /// Σ c_i f(i) / Σ f(i) over the scans held: 1 when every scan saw the cell, 0 when none did.
+  GridArray<float> certainty;
+  /// Weighted fraction of the observing scans that marked the cell an obstacle; 0 when unobserved.
+  GridArray<float> obstacle;
+  /// Placement: the buffer's ROI, i.e. GridGeometry::centred_on(vehicle x, y, ROI size, res).
+  GridGeometry geometry{};
+};
+
+/// The fused values of one cell.
+struct FusedCell {
+  float max_height_m;
+  float min_height_m;
+  float certainty;
+  float obstacle;
+};
+
+/// What one push did.
+struct PushStats {
+  bool accepted = false;              ///< false: the scan's grid differs or it was not finalized
+  std::size_t cells_added = 0;        ///< observed cells entered into the sums
+  std::size_t cells_outside_roi = 0;  ///< observed cells outside the buffer's ROI (dropped)
+  std::size_t cells_expired = 0;      ///< cells of the scan leaving the window removed from the sums
+};
+
+/// Ring of the last n scans with fusion independent of n (see the file comment).
+class CircularMapBuffer {
+ public:
+  explicit CircularMapBuffer(const CircularMapBufferParams& params)
+      : params_((params.validate(), params)),
+        counts_(params.grid, CellCounts{}),
+        sums_(params.grid, CellSums{}),
+        stamps_(params.grid, std::int64_t{-1}),
+        ring_(static_cast<std::size_t>(params.scans)) {
+    require(static_cast<double>(params.scans) * (params.rebase_interval_scans + 2.0 * params.scans) < 2.0e9,
+            "rebase_interval_scans", "scans * (rebase_interval_scans + 2 scans) must stay below 2e9");
+    for (Slot& slot : ring_) slot.records.reserve(counts_.index().cell_count());
+  }
+
+  const CircularMapBufferParams& params() const { return params_; }
+  const WrapIndex& index() const { return counts_.index(); }
+  int capacity() const { return params_.scans; }
+  /// Scans currently in the window (min(n, pushes since construction or clear())).
+  int scans_held() const {
+    return static_cast<int>(newest_ + 1 < params_.scans ? newest_ + 1 : static_cast<std::int64_t>(params_.scans));
+  }
+  /// Absolute index of the newest scan (-1 before the first push).
+  std::int64_t newest_scan() const { return newest_; }
+  const RoiWindow& roi() const { return counts_.roi(); }
+  GridGeometry roi_geometry() const { return counts_.roi_geometry(); }
+
+  /// Centres the ROI on the vehicle at world (x, y) and clears, in every scan of the ring, the
+  /// cells that leave it. Returns the number of cells cleared, nullopt (nothing changed) when
+  /// (x, y) is not finite or absurdly far.
+  std::optional<std::size_t> move_roi_to(double x, double y) {
+    if (!index().accepts(x) || !index().accepts(y)) return std::nullopt;
+    const RoiWindow window = index().roi_centred_on(x, y, roi().size);
+    counts_.move_roi_to_window(window, CellCounts{});
+    sums_.move_roi_to_window(window, CellSums{});
+    return stamps_.move_roi_to_window(window, newest_);
+  }
+
+  /// Forgets every scan.
+  void clear() {
+    counts_.clear();
+    sums_.clear();
+    stamps_.clear();
+    for (Slot& slot : ring_) {
+      slot.records.clear();
+      slot.scan = -1;
+    }
+    newest_ = -1;
+    base_ = 0;
+  }
+
+  /// Adds a finalized scan as the newest and drops the oldest when n are held. Only the scan's
+  /// observed cells inside this buffer's ROI are used. O(cells observed by the new and the
+  /// dropped scan), no allocation.
+  PushStats push(const ScanLayers& scan) {
+    PushStats stats;
+    const bool compatible = scan.size() == index().size() && scan.resolution_m() == index().resolution_m();
+    OFFROAD_ASSERT(compatible, "the scan's grid must match the buffer's");
+    OFFROAD_ASSERT(scan.finalized(), "finalize() the scan before pushing it");
+    if (!compatible || !scan.finalized()) return stats;
+    stats.accepted = true;
+
+    const std::int64_t t = newest_ + 1;
+    if (t - base_ >= params_.rebase_interval_scans + params_.scans) rebase(t - params_.scans);
+    Slot& slot = ring_[static_cast<std::size_t>(t % params_.scans)];
+    CellCounts* counts = counts_.data();
+    CellSums* sums = sums_.data();
+    const std::int64_t* stamps = stamps_.data();
+
+    if (slot.scan >= 0) {
+      const auto j = static_cast<std::int32_t>(slot.scan - base_);
+      const double jd = j;
+      for (const Record& r : slot.records) {
+        const auto i = static_cast<std::size_t>(r.cell);
+        if (stamps[i] >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
+        CellCounts& c = counts[i];
+        CellSums& s = sums[i];
+        c.count -= 1;
+        c.index_sum -= j;
+        c.obstacles -= r.obstacle;
+        c.obstacle_index_sum -= r.obstacle * j;
+        if (c.count == 0) {
+          c = CellCounts{};
+          s = CellSums{};  // exact zero: no drift survives an empty cell
+        } else {
+          s.max_sum -= r.max_height_m;
+          s.max_index_sum -= jd * r.max_height_m;
+          s.min_sum -= r.min_height_m;
+          s.min_index_sum -= jd * r.min_height_m;
+        }
+        ++stats.cells_expired;
+      }
+    }
+
+    slot.records.clear();
+    slot.scan = t;
+    const auto j = static_cast<std::int32_t>(t - base_);
+    const double jd = j;
+    const RoiWindow& window = roi();
+    const bool same_roi = scan.roi() == window;
+    for (const std::int32_t cell : scan.observed_cells()) {
+      if (!same_roi && !window.contains(scan.global_x_of(cell), scan.global_y_of(cell))) {
+        ++stats.cells_outside_roi;
+        continue;
+      }
+      const ScanLayers::MinMax& h = scan.heights(cell);
+      const std::int32_t obstacle = scan.obstacle(cell) > 0.0f ? 1 : 0;
+      slot.records.push_back(Record{cell, h.max_height_m, h.min_height_m, obstacle});
+      const auto i = static_cast<std::size_t>(cell);
+      CellCounts& c = counts[i];
+      CellSums& s = sums[i];
+      c.count += 1;
+      c.index_sum += j;
+      c.obstacles += obstacle;
+      c.obstacle_index_sum += obstacle * j;
+      s.max_sum += h.max_height_m;
+      s.max_index_sum += jd * h.max_height_m;
+      s.min_sum += h.min_height_m;
+      s.min_index_sum += jd * h.min_height_m;
+    }
+    stats.cells_added = slot.records.size();
+    newest_ = t;
+    return stats;
+  }
+
+  /// The fused value of global cell (gx, gy); nullopt outside the ROI. Unobserved cells give
+  /// NaN heights and 0 certainty / obstacle.
+  std::optional<FusedCell> fused_at(std::int64_t gx, std::int64_t gy) const {
+    if (!roi().contains(gx, gy)) return std::nullopt;
+    const auto i = static_cast<std::size_t>(index().storage_index(gx, gy));
+    const Weights w = weights();
+    FusedCell out{};
+    fuse_cell(counts_.data()[i], sums_.data()[i], w, out.max_height_m, out.min_height_m, out.certainty, out.obstacle);
+    return out;
+  }
+
+  /// Fuses the window into vehicle-centred dense layers over the ROI (placement: roi_geometry()).
+  /// One pass over the ROI in at most four contiguous blocks, writing straight into the centred
+  /// arrays. Allocates only when `out` changes size.
+  void fuse_centred(FusedLayers& out) const {
+    const RoiWindow& window = roi();
+    out.geometry = roi_geometry();
+    out.max_height_m.resize(window.size, window.size);
+    out.min_height_m.resize(window.size, window.size);
+    out.certainty.resize(window.size, window.size);
+    out.obstacle.resize(window.size, window.size);
+    const Weights w = weights();
+    const int n = index().size();
+    const CellCounts* counts = counts_.data();
+    const CellSums* sums = sums_.data();
+    for (const StorageBlock& b : index().split(window)) {
+      for (int r = 0; r < b.height; ++r) {
+        const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(b.storage_y + r) * n + b.storage_x;
+        const std::ptrdiff_t dst = static_cast<std::ptrdiff_t>(b.offset_y + r) * window.size + b.offset_x;
+        fuse_row(counts + src, sums + src, w, b.width, out.max_height_m.data() + dst, out.min_height_m.data() + dst,
+                 out.certainty.data() + dst, out.obstacle.data() + dst);
+      }
+    }
+  }
+
+ private:
+  /// Exact integer sums of one cell; index sums use scan indices relative to base_.
+  struct CellCounts {
+    std::int32_t count = 0;               // A for certainty (certainty is 1 per observation)
+    std::int32_t index_sum = 0;           // B for certainty
+    std::int32_t obstacles = 0;           // A for obstacle
+    std::int32_t obstacle_index_sum = 0;  // B for obstacle
+  };
+  struct CellSums {
+    double max_sum = 0;  // A, B for max height
+    double max_index_sum = 0;
+    double min_sum = 0;  // A, B for min height
+    double min_index_sum = 0;
+  };
+  struct Record {
+    std::int32_t cell;
+    float max_height_m;
+    float min_height_m;
+    std::int32_t obstacle;
+  };
+  struct Slot {
+    std::vector<Record> records;
+    std::int64_t scan = -1;
+  };
+  /// w(j) = w0 + (j - base_) for the scans of the window; total = Σ w over the scans held.
+  struct Weights {
+    std::int64_t w0 = 0;
+    double w0d = 0;
+    float inv_total = 0;
+  };
+
+  Weights weights() const {
+    Weights w;
+    w.w0 = params_.scans - (newest_ - base_);
+    w.w0d = static_cast<double>(w.w0);
+    const std::int64_t m = scans_held();
+    const std::int64_t total = m * params_.scans - m * (m - 1) / 2;
+    w.inv_total = total > 0 ? 1.0f / static_cast<float>(total) : 0.0f;
+    return w;
+  }
+
+  static void fuse_cell(const CellCounts& c, const CellSums& s, const Weights& w, float& max_h, float& min_h,
+                        float& certainty, float& obstacle) {
+    if (c.count == 0) {
+      max_h = std::numeric_limits<float>::quiet_NaN();
+      min_h = std::numeric_limits<float>::quiet_NaN();
+      certainty = 0.0f;
+      obstacle = 0.0f;
+      return;
+    }
+    const std::int64_t den = w.w0 * c.count + c.index_sum;
+    const double inv = 1.0 / static_cast<double>(den);
+    max_h = static_cast<float>((w.w0d * s.max_sum + s.max_index_sum) * inv);
+    min_h = static_cast<float>((w.w0d * s.min_sum + s.min_index_sum) * inv);
+    certainty = static_cast<float>(den) * w.inv_total;
+    obstacle = static_cast<float>(w.w0 * c.obstacles + c.obstacle_index_sum) * static_cast<float>(inv);
+  }
+
+  static void fuse_row(const CellCounts* counts, const CellSums* sums, const Weights& w, int width, float* max_h,
+                       float* min_h, float* certainty, float* obstacle) {
+    for (int k = 0; k < width; ++k) fuse_cell(counts[k], sums[k], w, max_h[k], min_h[k], certainty[k], obstacle[k]);
+  }
+
+  /// Moves the scan index origin to `new_base`: B -= (new_base - base) A in every cell.
+  void rebase(std::int64_t new_base) {
+    const auto delta = static_cast<std::int32_t>(new_base - base_);
+    const double delta_d = delta;
+    CellCounts* counts = counts_.data();
+    CellSums* sums = sums_.data();
+    const std::size_t cells = index().cell_count();
+    for (std::size_t i = 0; i < cells; ++i) {
+      counts[i].index_sum -= delta * counts[i].count;
+      counts[i].obstacle_index_sum -= delta * counts[i].obstacles;
+      sums[i].max_index_sum -= delta_d * sums[i].max_sum;
+      sums[i].min_index_sum -= delta_d * sums[i].min_sum;
+    }
+    base_ = new_base;
+  }
+
+  CircularMapBufferParams params_;
+  WrappingGridMap<CellCounts> counts_;
+  WrappingGridMap<CellSums> sums_;
+  WrappingGridMap<std::int64_t> stamps_;  // newest scan index when the cell last left the ROI
+  std::vector<Slot> ring_;
+  std::int64_t newest_ = -1;
+  std::int64_t base_ = 0;
+};
+
+}  // namespace offroad

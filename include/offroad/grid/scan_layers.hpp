@@ -1,0 +1,225 @@
+#pragma once
+/// \file
+/// `ScanLayers`: the per-scan layer set of the paper's "Point Cloud Processing" — max height, min
+/// height, certainty and obstacle of one scan — in wrapping storage, with the list of the cells the
+/// scan observed. It is what ScanRasterizer writes and what CircularMapBuffer::push reads.
+///
+/// Starting a fresh scan costs time proportional to the cells the previous scan observed, not N²:
+/// only those cells are reset.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "offroad/core/assert.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/grid/grid_index.hpp"
+
+namespace offroad {
+
+/// Which layer of a ScanLayers to extract.
+enum class ScanLayer { kMaxHeight, kMinHeight, kCertainty, kObstacle };
+
+/// The four values of one cell of one scan.
+struct ScanCell {
+  float max_height_m;  ///< -inf when the cell holds no point (Algorithm 1's initial value)
+  float min_height_m;  ///< +inf when the cell holds no point
+  float certainty;     ///< 1 when the cell holds a point, else 0
+  float obstacle;      ///< 1 when max - min > the obstacle threshold, else 0
+};
+
+/// A read-only list of storage cell indices.
+struct CellList {
+  const std::int32_t* data = nullptr;
+  std::size_t count = 0;
+  const std::int32_t* begin() const { return data; }
+  const std::int32_t* end() const { return data + count; }
+  std::size_t size() const { return count; }
+  bool empty() const { return count == 0; }
+};
+
+/// One scan's layers over an N x N wrapping map (see WrappingGridParams).
+class ScanLayers {
+ public:
+  /// Max and min heights of one storage cell, side by side so that one point touches one line.
+  struct MinMax {
+    float max_height_m;
+    float min_height_m;
+  };
+
+  explicit ScanLayers(const WrappingGridParams& params)
+      : index_((params.validate(), params.size_cells), params.resolution_m),
+        roi_(index_.roi_centred_on(0.0, 0.0, params.roi_cells())),
+        heights_(index_.cell_count() + 1, MinMax{kEmptyMax, kEmptyMin}),
+        certainty_(index_.cell_count() + 1, 0.0f),
+        obstacle_(index_.cell_count() + 1, 0.0f) {
+    // The discard cell swallows rejected points without a branch; +inf / -inf there never compare
+    // equal to the "empty" marker, so it is never listed as observed.
+    heights_[index_.cell_count()] =
+        MinMax{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+    observed_.assign(index_.cell_count() + 1, 0);
+  }
+
+  const WrapIndex& index() const { return index_; }
+  int size() const { return index_.size(); }
+  double resolution_m() const { return index_.resolution_m(); }
+  const RoiWindow& roi() const { return roi_; }
+  GridGeometry roi_geometry() const { return index_.geometry_of(roi_); }
+
+  /// Starts a fresh scan whose ROI is `roi` (same size as before): resets only the cells the
+  /// previous scan observed.
+  void reset(const RoiWindow& roi) {
+    OFFROAD_ASSERT(roi.size == roi_.size, "the ROI keeps its size");
+    for (const std::int32_t c : observed_cells()) {
+      const auto i = static_cast<std::size_t>(c);
+      heights_[i] = MinMax{kEmptyMax, kEmptyMin};
+      certainty_[i] = 0.0f;
+      obstacle_[i] = 0.0f;
+    }
+    observed_count_ = 0;
+    roi_ = roi;
+    finalized_ = false;
+    obstacle_cells_ = 0;
+  }
+  /// reset() with the ROI centred on world point (x, y); false (nothing changed) when (x, y) is
+  /// not finite or absurdly far.
+  bool reset_centred_on(double x, double y) {
+    if (!index_.accepts(x) || !index_.accepts(y)) return false;
+    reset(index_.roi_centred_on(x, y, roi_.size));
+    return true;
+  }
+
+  /// Storage index that discards a point: pass it in accumulate() for rejected points.
+  std::int32_t discard_index() const { return static_cast<std::int32_t>(index_.cell_count()); }
+
+  /// Algorithm 1's inner update for `count` points already binned: cells[k] is a storage index of
+  /// an ROI cell (or discard_index()) and z[k] a finite height. Branch-free; the first point in a
+  /// cell appends it to observed_cells().
+  void accumulate(const std::int32_t* cells, const float* z, std::size_t count) {
+    MinMax* heights = heights_.data();
+    // observed_ holds N² + 1 entries and the discard cell is never listed, so a write at n_observed is
+    // always in bounds: each storage cell is appended at most once.
+    std::int32_t* observed = observed_.data();
+    std::size_t n_observed = observed_count_;
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::int32_t c = cells[k];
+      MinMax& h = heights[c];
+      observed[n_observed] = c;
+      n_observed += static_cast<std::size_t>(h.max_height_m == kEmptyMax);
+      h.max_height_m = std::max(h.max_height_m, z[k]);
+      h.min_height_m = std::min(h.min_height_m, z[k]);
+    }
+    observed_count_ = n_observed;
+    finalized_ = false;
+  }
+
+  /// Adds one point at global cell (gx, gy) with height z; false (nothing added) when the cell is
+  /// outside the ROI or z is not finite. Convenience for tests and sparse producers.
+  bool add_point(std::int64_t gx, std::int64_t gy, float z) {
+    if (!roi_.contains(gx, gy) || !std::isfinite(z)) return false;
+    const std::int32_t c = index_.storage_index(gx, gy);
+    accumulate(&c, &z, 1);
+    return true;
+  }
+
+  /// Completes the scan: certainty = 1 in every observed cell, obstacle = 1 where
+  /// max - min > obstacle_threshold_m. Returns the number of obstacle cells.
+  std::size_t finalize(float obstacle_threshold_m) {
+    std::size_t obstacles = 0;
+    for (const std::int32_t c : observed_cells()) {
+      const auto i = static_cast<std::size_t>(c);
+      const bool is_obstacle = heights_[i].max_height_m - heights_[i].min_height_m > obstacle_threshold_m;
+      certainty_[i] = 1.0f;
+      obstacle_[i] = is_obstacle ? 1.0f : 0.0f;
+      obstacles += static_cast<std::size_t>(is_obstacle);
+    }
+    obstacle_cells_ = obstacles;
+    finalized_ = true;
+    return obstacles;
+  }
+  /// True once finalize() ran after the last change.
+  bool finalized() const { return finalized_; }
+  std::size_t obstacle_cells() const { return obstacle_cells_; }
+
+  /// Storage indices of the observed cells, each once, in the order the scan first hit them.
+  CellList observed_cells() const { return CellList{observed_.data(), observed_count_}; }
+
+  /// Global cell of a storage index inside the ROI.
+  std::int64_t global_x_of(std::int32_t storage) const {
+    const int n = index_.size();
+    const int sx = storage % n;
+    return roi_.origin_gx + positive_mod(sx - index_.wrap(roi_.origin_gx), n);
+  }
+  std::int64_t global_y_of(std::int32_t storage) const {
+    const int n = index_.size();
+    const int sy = storage / n;
+    return roi_.origin_gy + positive_mod(sy - index_.wrap(roi_.origin_gy), n);
+  }
+
+  /// Raw per-storage-cell values (N * N entries plus the discard cell).
+  const MinMax& heights(std::int32_t storage) const { return heights_[static_cast<std::size_t>(storage)]; }
+  float certainty(std::int32_t storage) const { return certainty_[static_cast<std::size_t>(storage)]; }
+  float obstacle(std::int32_t storage) const { return obstacle_[static_cast<std::size_t>(storage)]; }
+
+  /// The cell at global (gx, gy), or nullopt outside the ROI. Valid after finalize().
+  std::optional<ScanCell> cell(std::int64_t gx, std::int64_t gy) const {
+    if (!roi_.contains(gx, gy)) return std::nullopt;
+    const auto i = static_cast<std::size_t>(index_.storage_index(gx, gy));
+    return ScanCell{heights_[i].max_height_m, heights_[i].min_height_m, certainty_[i], obstacle_[i]};
+  }
+
+  /// The ROI of one layer as a dense array (element (iy, ix), placement roi_geometry()), with
+  /// the export conventions: unknown height = NaN, unknown certainty / obstacle = 0.
+  GridGeometry extract(ScanLayer layer, GridArray<float>& out) const {
+    const GridGeometry g = roi_geometry();
+    out.resize(g.height, g.width);
+    const int n = index_.size();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (const StorageBlock& b : index_.split(roi_)) {
+      for (int r = 0; r < b.height; ++r) {
+        const std::size_t src = static_cast<std::size_t>(b.storage_y + r) * static_cast<std::size_t>(n) +
+                                static_cast<std::size_t>(b.storage_x);
+        float* dst = out.data() + static_cast<std::ptrdiff_t>(b.offset_y + r) * g.width + b.offset_x;
+        for (int c = 0; c < b.width; ++c) {
+          const std::size_t i = src + static_cast<std::size_t>(c);
+          const bool seen = certainty_[i] > 0.0f;
+          switch (layer) {
+            case ScanLayer::kMaxHeight:
+              dst[c] = seen ? heights_[i].max_height_m : nan;
+              break;
+            case ScanLayer::kMinHeight:
+              dst[c] = seen ? heights_[i].min_height_m : nan;
+              break;
+            case ScanLayer::kCertainty:
+              dst[c] = certainty_[i];
+              break;
+            case ScanLayer::kObstacle:
+              dst[c] = obstacle_[i];
+              break;
+          }
+        }
+      }
+    }
+    return g;
+  }
+
+ private:
+  static constexpr float kEmptyMax = -std::numeric_limits<float>::infinity();
+  static constexpr float kEmptyMin = std::numeric_limits<float>::infinity();
+
+  WrapIndex index_;
+  RoiWindow roi_;
+  std::vector<MinMax> heights_;
+  std::vector<float> certainty_;
+  std::vector<float> obstacle_;
+  std::vector<std::int32_t> observed_;  // N² + 1 slots; the first observed_count_ are in use
+  std::size_t observed_count_ = 0;
+  bool finalized_ = false;
+  std::size_t obstacle_cells_ = 0;
+};
+
+}  // namespace offroad

@@ -1,0 +1,1 @@
+offroad_add_test(grid test_wrapping_grid_map.cpp test_circular_map_buffer.cpp)
