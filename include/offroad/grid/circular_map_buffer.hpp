@@ -44,7 +44,7 @@ namespace offroad {
 struct CircularMapBufferParams {
   /// Map size, resolution and ROI (must match the ScanLayers pushed into the buffer).
   WrappingGridParams grid{};
-  /// n: the number of scans fused (the newest has weight n/n, the oldest 1/n).
+  /// n: the number of scans fused (the newest has weight n/n, the oldest 1/n); at most 1000.
   int scans = 10;
   /// Every this many scans the scan index origin is moved to the oldest scan (a pass over the
   /// map), keeping the B sums small.
@@ -91,7 +91,7 @@ class CircularMapBuffer {
  public:
   explicit CircularMapBuffer(const CircularMapBufferParams& params)
       : params_((params.validate(), params)),
-        counts_(params.grid, CellCounts{}),
+        counts_(params.grid, std::uint16_t{0}),
         sums_(params.grid, CellSums{}),
         stamps_(params.grid, std::int64_t{-1}),
         ring_(static_cast<std::size_t>(params.scans)) {
@@ -118,7 +118,7 @@ class CircularMapBuffer {
   std::optional<std::size_t> move_roi_to(double x, double y) {
     if (!index().accepts(x) || !index().accepts(y)) return std::nullopt;
     const RoiWindow window = index().roi_centred_on(x, y, roi().size);
-    counts_.move_roi_to_window(window, CellCounts{});
+    counts_.move_roi_to_window(window, std::uint16_t{0});
     sums_.move_roi_to_window(window, CellSums{});
     return stamps_.move_roi_to_window(window, newest_);
   }
@@ -150,7 +150,7 @@ class CircularMapBuffer {
     const std::int64_t t = newest_ + 1;
     if (t - base_ >= params_.rebase_interval_scans + params_.scans) rebase(t - params_.scans);
     Slot& slot = ring_[static_cast<std::size_t>(t % params_.scans)];
-    CellCounts* counts = counts_.data();
+    std::uint16_t* counts = counts_.data();
     CellSums* sums = sums_.data();
     const std::int64_t* stamps = stamps_.data();
 
@@ -160,20 +160,17 @@ class CircularMapBuffer {
       for (const Record& r : slot.records) {
         const auto i = static_cast<std::size_t>(r.cell);
         if (stamps[i] >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
-        CellCounts& c = counts[i];
-        CellSums& s = sums[i];
-        c.count -= 1;
-        c.index_sum -= j;
-        c.obstacles -= r.obstacle;
-        c.obstacle_index_sum -= r.obstacle * j;
-        if (c.count == 0) {
-          c = CellCounts{};
-          s = CellSums{};  // exact zero: no drift survives an empty cell
+        CellSums& c = sums[i];
+        if (--counts[i] == 0) {
+          c = CellSums{};  // exact zero: no drift survives an empty cell
         } else {
-          s.max_sum -= r.max_height_m;
-          s.max_index_sum -= jd * r.max_height_m;
-          s.min_sum -= r.min_height_m;
-          s.min_index_sum -= jd * r.min_height_m;
+          c.index_sum -= j;
+          c.obstacles -= r.obstacle;
+          c.obstacle_index_sum -= r.obstacle * j;
+          c.max_sum -= r.max_height_m;
+          c.max_index_sum -= jd * r.max_height_m;
+          c.min_sum -= r.min_height_m;
+          c.min_index_sum -= jd * r.min_height_m;
         }
         ++stats.cells_expired;
       }
@@ -190,20 +187,19 @@ class CircularMapBuffer {
         ++stats.cells_outside_roi;
         continue;
       }
-      const ScanLayers::MinMax& h = scan.heights(cell);
-      const std::int32_t obstacle = scan.obstacle(cell) > 0.0f ? 1 : 0;
+      const ScanCell& h = scan.at_storage(cell);
+      const std::int32_t obstacle = h.obstacle > 0.0f ? 1 : 0;
       slot.records.push_back(Record{cell, h.max_height_m, h.min_height_m, obstacle});
       const auto i = static_cast<std::size_t>(cell);
-      CellCounts& c = counts[i];
-      CellSums& s = sums[i];
-      c.count += 1;
+      CellSums& c = sums[i];
+      ++counts[i];
       c.index_sum += j;
       c.obstacles += obstacle;
       c.obstacle_index_sum += obstacle * j;
-      s.max_sum += h.max_height_m;
-      s.max_index_sum += jd * h.max_height_m;
-      s.min_sum += h.min_height_m;
-      s.min_index_sum += jd * h.min_height_m;
+      c.max_sum += h.max_height_m;
+      c.max_index_sum += jd * h.max_height_m;
+      c.min_sum += h.min_height_m;
+      c.min_index_sum += jd * h.min_height_m;
     }
     stats.cells_added = slot.records.size();
     newest_ = t;
@@ -215,15 +211,20 @@ class CircularMapBuffer {
   std::optional<FusedCell> fused_at(std::int64_t gx, std::int64_t gy) const {
     if (!roi().contains(gx, gy)) return std::nullopt;
     const auto i = static_cast<std::size_t>(index().storage_index(gx, gy));
-    const Weights w = weights();
     FusedCell out{};
-    fuse_cell(counts_.data()[i], sums_.data()[i], w, out.max_height_m, out.min_height_m, out.certainty, out.obstacle);
+    if (counts_.data()[i] == 0) {
+      out = FusedCell{kNaN, kNaN, 0.0f, 0.0f};
+    } else {
+      fuse_cell(counts_.data()[i], sums_.data()[i], weights(), out.max_height_m, out.min_height_m, out.certainty,
+                out.obstacle);
+    }
     return out;
   }
 
   /// Fuses the window into vehicle-centred dense layers over the ROI (placement: roi_geometry()).
   /// One pass over the ROI in at most four contiguous blocks, writing straight into the centred
-  /// arrays. Allocates only when `out` changes size.
+  /// arrays; runs of unobserved cells are detected 8 at a time from the 2-byte count layer, so the
+  /// 48-byte sums are read only where there is data. Allocates only when `out` changes size.
   void fuse_centred(FusedLayers& out) const {
     const RoiWindow& window = roi();
     out.geometry = roi_geometry();
@@ -233,7 +234,7 @@ class CircularMapBuffer {
     out.obstacle.resize(window.size, window.size);
     const Weights w = weights();
     const int n = index().size();
-    const CellCounts* counts = counts_.data();
+    const std::uint16_t* counts = counts_.data();
     const CellSums* sums = sums_.data();
     for (const StorageBlock& b : index().split(window)) {
       for (int r = 0; r < b.height; ++r) {
@@ -246,18 +247,19 @@ class CircularMapBuffer {
   }
 
  private:
-  /// Exact integer sums of one cell; index sums use scan indices relative to base_.
-  struct CellCounts {
-    std::int32_t count = 0;               // A for certainty (certainty is 1 per observation)
-    std::int32_t index_sum = 0;           // B for certainty
-    std::int32_t obstacles = 0;           // A for obstacle
-    std::int32_t obstacle_index_sum = 0;  // B for obstacle
-  };
+  static constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+  /// Sums of one cell (the count A of certainty lives in the separate 2-byte counts_ layer).
+  /// Index sums use scan indices relative to base_; integer sums are exact.
   struct CellSums {
     double max_sum = 0;  // A, B for max height
     double max_index_sum = 0;
     double min_sum = 0;  // A, B for min height
     double min_index_sum = 0;
+    std::int32_t index_sum = 0;           // B for certainty (certainty is 1 per observation)
+    std::int32_t obstacles = 0;           // A for obstacle
+    std::int32_t obstacle_index_sum = 0;  // B for obstacle
+    std::int32_t unused = 0;
   };
   struct Record {
     std::int32_t cell;
@@ -286,38 +288,59 @@ class CircularMapBuffer {
     return w;
   }
 
-  static void fuse_cell(const CellCounts& c, const CellSums& s, const Weights& w, float& max_h, float& min_h,
+  /// Precondition: count > 0.
+  static void fuse_cell(std::uint16_t count, const CellSums& s, const Weights& w, float& max_h, float& min_h,
                         float& certainty, float& obstacle) {
-    if (c.count == 0) {
-      max_h = std::numeric_limits<float>::quiet_NaN();
-      min_h = std::numeric_limits<float>::quiet_NaN();
-      certainty = 0.0f;
-      obstacle = 0.0f;
-      return;
-    }
-    const std::int64_t den = w.w0 * c.count + c.index_sum;
+    const std::int64_t den = w.w0 * count + s.index_sum;
     const double inv = 1.0 / static_cast<double>(den);
     max_h = static_cast<float>((w.w0d * s.max_sum + s.max_index_sum) * inv);
     min_h = static_cast<float>((w.w0d * s.min_sum + s.min_index_sum) * inv);
     certainty = static_cast<float>(den) * w.inv_total;
-    obstacle = static_cast<float>(w.w0 * c.obstacles + c.obstacle_index_sum) * static_cast<float>(inv);
+    obstacle = static_cast<float>(static_cast<double>(w.w0 * s.obstacles + s.obstacle_index_sum) * inv);
   }
 
-  static void fuse_row(const CellCounts* counts, const CellSums* sums, const Weights& w, int width, float* max_h,
+  static void fuse_row(const std::uint16_t* counts, const CellSums* sums, const Weights& w, int width, float* max_h,
                        float* min_h, float* certainty, float* obstacle) {
-    for (int k = 0; k < width; ++k) fuse_cell(counts[k], sums[k], w, max_h[k], min_h[k], certainty[k], obstacle[k]);
+    constexpr int kRun = 8;
+    int k = 0;
+    while (k < width) {
+      std::uint64_t any = 0;
+      const int end = k + kRun <= width ? k + kRun : width;
+      for (int q = k; q < end; ++q) any |= counts[q];
+      if (any == 0) {
+        for (int q = k; q < end; ++q) {
+          max_h[q] = kNaN;
+          min_h[q] = kNaN;
+          certainty[q] = 0.0f;
+          obstacle[q] = 0.0f;
+        }
+      } else {
+        for (int q = k; q < end; ++q) {
+          if (counts[q] == 0) {
+            max_h[q] = kNaN;
+            min_h[q] = kNaN;
+            certainty[q] = 0.0f;
+            obstacle[q] = 0.0f;
+          } else {
+            fuse_cell(counts[q], sums[q], w, max_h[q], min_h[q], certainty[q], obstacle[q]);
+          }
+        }
+      }
+      k = end;
+    }
   }
 
   /// Moves the scan index origin to `new_base`: B -= (new_base - base) A in every cell.
   void rebase(std::int64_t new_base) {
     const auto delta = static_cast<std::int32_t>(new_base - base_);
     const double delta_d = delta;
-    CellCounts* counts = counts_.data();
+    const std::uint16_t* counts = counts_.data();
     CellSums* sums = sums_.data();
     const std::size_t cells = index().cell_count();
     for (std::size_t i = 0; i < cells; ++i) {
-      counts[i].index_sum -= delta * counts[i].count;
-      counts[i].obstacle_index_sum -= delta * counts[i].obstacles;
+      if (counts[i] == 0) continue;
+      sums[i].index_sum -= delta * counts[i];
+      sums[i].obstacle_index_sum -= delta * sums[i].obstacles;
       sums[i].max_index_sum -= delta_d * sums[i].max_sum;
       sums[i].min_index_sum -= delta_d * sums[i].min_sum;
     }
@@ -325,7 +348,7 @@ class CircularMapBuffer {
   }
 
   CircularMapBufferParams params_;
-  WrappingGridMap<CellCounts> counts_;
+  WrappingGridMap<std::uint16_t> counts_;  // A for certainty: observations of the cell in the window
   WrappingGridMap<CellSums> sums_;
   WrappingGridMap<std::int64_t> stamps_;  // newest scan index when the cell last left the ROI
   std::vector<Slot> ring_;

@@ -45,22 +45,16 @@ struct CellList {
 /// One scan's layers over an N x N wrapping map (see WrappingGridParams).
 class ScanLayers {
  public:
-  /// Max and min heights of one storage cell, side by side so that one point touches one line.
-  struct MinMax {
-    float max_height_m;
-    float min_height_m;
-  };
-
   explicit ScanLayers(const WrappingGridParams& params)
       : index_((params.validate(), params.size_cells), params.resolution_m),
         roi_(index_.roi_centred_on(0.0, 0.0, params.roi_cells())),
-        heights_(index_.cell_count() + 1, MinMax{kEmptyMax, kEmptyMin}),
-        certainty_(index_.cell_count() + 1, 0.0f),
-        obstacle_(index_.cell_count() + 1, 0.0f) {
+        cells_(index_.cell_count() + kDiscardCells, ScanCell{kEmptyMax, kEmptyMin, 0.0f, 0.0f}) {
     // The discard cell swallows rejected points without a branch; +inf / -inf there never compare
     // equal to the "empty" marker, so it is never listed as observed.
-    heights_[index_.cell_count()] =
-        MinMax{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+    for (std::size_t d = 0; d < kDiscardCells; ++d) {
+      cells_[index_.cell_count() + d] =
+          ScanCell{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(), 0.0f, 0.0f};
+    }
     observed_.assign(index_.cell_count() + 1, 0);
   }
 
@@ -76,9 +70,7 @@ class ScanLayers {
     OFFROAD_ASSERT(roi.size == roi_.size, "the ROI keeps its size");
     for (const std::int32_t c : observed_cells()) {
       const auto i = static_cast<std::size_t>(c);
-      heights_[i] = MinMax{kEmptyMax, kEmptyMin};
-      certainty_[i] = 0.0f;
-      obstacle_[i] = 0.0f;
+      cells_[i] = ScanCell{kEmptyMax, kEmptyMin, 0.0f, 0.0f};
     }
     observed_count_ = 0;
     roi_ = roi;
@@ -93,21 +85,25 @@ class ScanLayers {
     return true;
   }
 
-  /// Storage index that discards a point: pass it in accumulate() for rejected points.
+  /// Number of discard cells. Rejected points are spread over several so that a run of them does
+  /// not become one serial read-modify-write chain through a single address.
+  static constexpr std::size_t kDiscardCells = 8;
+  /// Storage index that discards a point (any of discard_index() + [0, kDiscardCells)): pass it
+  /// in accumulate() for rejected points.
   std::int32_t discard_index() const { return static_cast<std::int32_t>(index_.cell_count()); }
 
   /// Algorithm 1's inner update for `count` points already binned: cells[k] is a storage index of
   /// an ROI cell (or discard_index()) and z[k] a finite height. Branch-free; the first point in a
   /// cell appends it to observed_cells().
   void accumulate(const std::int32_t* cells, const float* z, std::size_t count) {
-    MinMax* heights = heights_.data();
-    // observed_ holds N² + 1 entries and the discard cell is never listed, so a write at n_observed is
+    ScanCell* cells_data = cells_.data();
+    // observed_ holds N² + 1 entries and discard cells are never listed, so a write at n_observed is
     // always in bounds: each storage cell is appended at most once.
     std::int32_t* observed = observed_.data();
     std::size_t n_observed = observed_count_;
     for (std::size_t k = 0; k < count; ++k) {
       const std::int32_t c = cells[k];
-      MinMax& h = heights[c];
+      ScanCell& h = cells_data[c];
       observed[n_observed] = c;
       n_observed += static_cast<std::size_t>(h.max_height_m == kEmptyMax);
       h.max_height_m = std::max(h.max_height_m, z[k]);
@@ -132,9 +128,10 @@ class ScanLayers {
     std::size_t obstacles = 0;
     for (const std::int32_t c : observed_cells()) {
       const auto i = static_cast<std::size_t>(c);
-      const bool is_obstacle = heights_[i].max_height_m - heights_[i].min_height_m > obstacle_threshold_m;
-      certainty_[i] = 1.0f;
-      obstacle_[i] = is_obstacle ? 1.0f : 0.0f;
+      ScanCell& cell = cells_[i];
+      const bool is_obstacle = cell.max_height_m - cell.min_height_m > obstacle_threshold_m;
+      cell.certainty = 1.0f;
+      cell.obstacle = is_obstacle ? 1.0f : 0.0f;
       obstacles += static_cast<std::size_t>(is_obstacle);
     }
     obstacle_cells_ = obstacles;
@@ -160,16 +157,15 @@ class ScanLayers {
     return roi_.origin_gy + positive_mod(sy - index_.wrap(roi_.origin_gy), n);
   }
 
-  /// Raw per-storage-cell values (N * N entries plus the discard cell).
-  const MinMax& heights(std::int32_t storage) const { return heights_[static_cast<std::size_t>(storage)]; }
-  float certainty(std::int32_t storage) const { return certainty_[static_cast<std::size_t>(storage)]; }
-  float obstacle(std::int32_t storage) const { return obstacle_[static_cast<std::size_t>(storage)]; }
+  /// The values of a storage cell (N * N entries plus the discard cells); raw, for consumers that
+  /// walk observed_cells().
+  const ScanCell& at_storage(std::int32_t storage) const { return cells_[static_cast<std::size_t>(storage)]; }
 
   /// The cell at global (gx, gy), or nullopt outside the ROI. Valid after finalize().
   std::optional<ScanCell> cell(std::int64_t gx, std::int64_t gy) const {
     if (!roi_.contains(gx, gy)) return std::nullopt;
     const auto i = static_cast<std::size_t>(index_.storage_index(gx, gy));
-    return ScanCell{heights_[i].max_height_m, heights_[i].min_height_m, certainty_[i], obstacle_[i]};
+    return cells_[i];
   }
 
   /// The ROI of one layer as a dense array (element (iy, ix), placement roi_geometry()), with
@@ -186,19 +182,20 @@ class ScanLayers {
         float* dst = out.data() + static_cast<std::ptrdiff_t>(b.offset_y + r) * g.width + b.offset_x;
         for (int c = 0; c < b.width; ++c) {
           const std::size_t i = src + static_cast<std::size_t>(c);
-          const bool seen = certainty_[i] > 0.0f;
+          const ScanCell& cell = cells_[i];
+          const bool seen = cell.certainty > 0.0f;
           switch (layer) {
             case ScanLayer::kMaxHeight:
-              dst[c] = seen ? heights_[i].max_height_m : nan;
+              dst[c] = seen ? cell.max_height_m : nan;
               break;
             case ScanLayer::kMinHeight:
-              dst[c] = seen ? heights_[i].min_height_m : nan;
+              dst[c] = seen ? cell.min_height_m : nan;
               break;
             case ScanLayer::kCertainty:
-              dst[c] = certainty_[i];
+              dst[c] = cell.certainty;
               break;
             case ScanLayer::kObstacle:
-              dst[c] = obstacle_[i];
+              dst[c] = cell.obstacle;
               break;
           }
         }
@@ -213,9 +210,7 @@ class ScanLayers {
 
   WrapIndex index_;
   RoiWindow roi_;
-  std::vector<MinMax> heights_;
-  std::vector<float> certainty_;
-  std::vector<float> obstacle_;
+  std::vector<ScanCell> cells_;         // N² + the discard cells; 16 bytes per cell, one line per touch
   std::vector<std::int32_t> observed_;  // N² + 1 slots; the first observed_count_ are in use
   std::size_t observed_count_ = 0;
   bool finalized_ = false;

@@ -9,9 +9,10 @@
 /// larger than the map cannot wrap points onto the wrong cells; NaN / Inf / absurd points are
 /// skipped and counted.
 ///
-/// Speed: points are gathered in chunks of kChunk; a branch-free pass (vectorizable: arithmetic,
-/// min/max and integer masks, no selects, integer floor) transforms, bins and validates them, then
-/// a scalar pass updates max / min. Rejected points go to a discard cell instead of a branch.
+/// Speed: points are gathered in chunks of kChunk; two branch-free passes that GCC vectorizes on
+/// plain SSE2 (float: validate, transform, radius; double: cell index with an integer-cast floor;
+/// arithmetic and bit masks only, no selects) bin them, then a scalar pass updates max / min.
+/// Rejected points go to a discard cell instead of a branch.
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
@@ -62,6 +64,8 @@ struct ScanStats {
 class ScanRasterizer {
  public:
   static constexpr int kChunk = 256;
+  /// Added before the integer cast so that truncation is floor (see process_chunk).
+  static constexpr std::int32_t kFloorOffset = 1 << 17;
 
   explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {}
 
@@ -108,8 +112,8 @@ class ScanRasterizer {
     float t[3];
     float radius_sq;
     double inv_res;
-    double roi_gx0;
-    double roi_gy0;
+    double roi_gx0_offset;  // ROI origin cell - kFloorOffset
+    double roi_gy0_offset;
     std::int32_t roi_size;
     std::int32_t n;
     std::int32_t sx0;
@@ -122,10 +126,14 @@ class ScanRasterizer {
       for (int col = 0; col < 3; ++col) frame_.r[row * 3 + col] = rot(row, col);
       frame_.t[row] = trans(row);
     }
-    frame_.radius_sq = static_cast<float>(params_.roi_radius_m * params_.roi_radius_m);
+    // Points beyond (R + 2) cells from the sensor are outside the ROI square anyway; clamping the
+    // radius there bounds the local cell values of pass 2 for any radius and resolution.
+    const double square_reach_m = (out.roi().size + 2.0) * out.resolution_m();
+    const double radius_m = std::min(params_.roi_radius_m, square_reach_m);
+    frame_.radius_sq = static_cast<float>(radius_m * radius_m);
     frame_.inv_res = out.index().inv_resolution();
-    frame_.roi_gx0 = static_cast<double>(out.roi().origin_gx);
-    frame_.roi_gy0 = static_cast<double>(out.roi().origin_gy);
+    frame_.roi_gx0_offset = static_cast<double>(out.roi().origin_gx - kFloorOffset);
+    frame_.roi_gy0_offset = static_cast<double>(out.roi().origin_gy - kFloorOffset);
     frame_.roi_size = out.roi().size;
     frame_.n = out.size();
     frame_.sx0 = out.index().wrap(out.roi().origin_gx);
@@ -133,14 +141,26 @@ class ScanRasterizer {
     frame_.discard = out.discard_index();
   }
 
+  static std::uint32_t bits_of(float v) {
+    std::uint32_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  }
+  static float float_of(std::uint32_t b) {
+    float v;
+    std::memcpy(&v, &b, sizeof v);
+    return v;
+  }
+
   void process_chunk(int count, ScanLayers& out, ScanStats& stats) {
     const Frame f = frame_;
     const float lim = params_.max_abs_coordinate_m;
-    // Clamp for the double -> int conversion: in-ROI values are < N <= 32768, anything beyond is
-    // rejected anyway, and the clamp keeps the cast defined for every input.
-    constexpr double kClamp = 1.0e9;
+    const std::uint32_t tx_bits = bits_of(f.t[0]);
+    const std::uint32_t ty_bits = bits_of(f.t[1]);
     std::int32_t used = 0;
     std::int32_t invalid = 0;
+    // Pass 1, float: validate, transform, radius. Rejected points get the sensor's (x, y) by a bit
+    // mask (not a select, which GCC does not vectorize), so pass 2 sees bounded values only.
     for (int k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
       const float px = x_[i];
@@ -150,21 +170,28 @@ class ScanRasterizer {
       const std::int32_t valid = static_cast<std::int32_t>(std::abs(px) <= lim) &
                                  static_cast<std::int32_t>(std::abs(py) <= lim) &
                                  static_cast<std::int32_t>(std::abs(pz) <= lim);
-      // Sanitised copies (NaN -> -lim) keep the arithmetic below finite for rejected points.
-      const float sx = std::min(lim, std::max(-lim, px));
-      const float sy = std::min(lim, std::max(-lim, py));
-      const float sz = std::min(lim, std::max(-lim, pz));
-      const float wx = f.r[0] * sx + f.r[1] * sy + f.r[2] * sz + f.t[0];
-      const float wy = f.r[3] * sx + f.r[4] * sy + f.r[5] * sz + f.t[1];
-      const float wz = f.r[6] * sx + f.r[7] * sy + f.r[8] * sz + f.t[2];
+      const float wx = f.r[0] * px + f.r[1] * py + f.r[2] * pz + f.t[0];
+      const float wy = f.r[3] * px + f.r[4] * py + f.r[5] * pz + f.t[1];
+      const float wz = f.r[6] * px + f.r[7] * py + f.r[8] * pz + f.t[2];
       const float dx = wx - f.t[0];
       const float dy = wy - f.t[1];
-      const std::int32_t in_radius = static_cast<std::int32_t>(dx * dx + dy * dy < f.radius_sq);
-      // Local ROI cell: floor(wx / res) - roi_gx0, exact because roi_gx0 is an integer-valued double.
-      const double ax = std::min(kClamp, std::max(-kClamp, static_cast<double>(wx) * f.inv_res - f.roi_gx0));
-      const double ay = std::min(kClamp, std::max(-kClamp, static_cast<double>(wy) * f.inv_res - f.roi_gy0));
-      const std::int32_t lx = floor_to_int<std::int32_t>(ax);
-      const std::int32_t ly = floor_to_int<std::int32_t>(ay);
+      const std::int32_t ok = valid & static_cast<std::int32_t>(dx * dx + dy * dy < f.radius_sq);
+      const std::uint32_t keep = 0u - static_cast<std::uint32_t>(ok);
+      wx_[i] = float_of((bits_of(wx) & keep) | (tx_bits & ~keep));
+      wy_[i] = float_of((bits_of(wy) & keep) | (ty_bits & ~keep));
+      zw_[i] = wz;
+      cell_[i] = ok;
+      invalid += 1 - valid;
+    }
+    // Pass 2, double: the local ROI cell floor(x / res) - roi_origin. Adding kFloorOffset makes
+    // every value positive, so truncation is floor (an integer-cast floor that vectorizes; the
+    // offset costs < 1e-10 cell of rounding). |local| < 2 R + 4 < kFloorOffset by the radius clamp.
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const std::int32_t lx =
+          static_cast<std::int32_t>(static_cast<double>(wx_[i]) * f.inv_res - f.roi_gx0_offset) - kFloorOffset;
+      const std::int32_t ly =
+          static_cast<std::int32_t>(static_cast<double>(wy_[i]) * f.inv_res - f.roi_gy0_offset) - kFloorOffset;
       const std::int32_t in_roi =
           static_cast<std::int32_t>(static_cast<std::uint32_t>(lx) < static_cast<std::uint32_t>(f.roi_size)) &
           static_cast<std::int32_t>(static_cast<std::uint32_t>(ly) < static_cast<std::uint32_t>(f.roi_size));
@@ -173,12 +200,10 @@ class ScanRasterizer {
       std::int32_t cy = f.sy0 + (ly & -in_roi);
       cx -= f.n & -static_cast<std::int32_t>(cx >= f.n);
       cy -= f.n & -static_cast<std::int32_t>(cy >= f.n);
-      const std::int32_t ok = valid & in_radius & in_roi;
-      const std::int32_t cell = cy * f.n + cx;
-      cell_[i] = f.discard + ((cell - f.discard) & -ok);
-      zw_[i] = wz;
+      const std::int32_t ok = cell_[i] & in_roi;
+      const std::int32_t discard = f.discard + (k & static_cast<std::int32_t>(ScanLayers::kDiscardCells - 1));
+      cell_[i] = discard + ((cy * f.n + cx - discard) & -ok);
       used += ok;
-      invalid += 1 - valid;
     }
     out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(count));
     stats.points_in += static_cast<std::size_t>(count);
@@ -191,6 +216,8 @@ class ScanRasterizer {
   alignas(64) std::array<float, kChunk> x_{};
   alignas(64) std::array<float, kChunk> y_{};
   alignas(64) std::array<float, kChunk> z_{};
+  alignas(64) std::array<float, kChunk> wx_{};
+  alignas(64) std::array<float, kChunk> wy_{};
   alignas(64) std::array<float, kChunk> zw_{};
   alignas(64) std::array<std::int32_t, kChunk> cell_{};
 };
