@@ -157,7 +157,11 @@ class CircularMapBuffer {
     if (slot.scan >= 0) {
       const auto j = static_cast<std::int32_t>(slot.scan - base_);
       const double jd = j;
-      for (const Record& r : slot.records) {
+      const Record* records = slot.records.data();
+      const std::size_t count = slot.records.size();
+      for (std::size_t k = 0; k < count; ++k) {
+        const Record& r = records[k];
+        if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums, stamps);
         const auto i = static_cast<std::size_t>(r.cell);
         if (stamps[i] >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
         CellSums& c = sums[i];
@@ -182,7 +186,10 @@ class CircularMapBuffer {
     const double jd = j;
     const RoiWindow& window = roi();
     const bool same_roi = scan.roi() == window;
-    for (const std::int32_t cell : scan.observed_cells()) {
+    const CellList observed = scan.observed_cells();
+    for (std::size_t k = 0; k < observed.count; ++k) {
+      const std::int32_t cell = observed.data[k];
+      if (k + kPrefetchAhead < observed.count) prefetch_cell(observed.data[k + kPrefetchAhead], counts, sums, nullptr);
       if (!same_roi && !window.contains(scan.global_x_of(cell), scan.global_y_of(cell))) {
         ++stats.cells_outside_roi;
         continue;
@@ -261,6 +268,21 @@ class CircularMapBuffer {
     std::int32_t obstacle_index_sum = 0;  // B for obstacle
     std::int32_t unused = 0;
   };
+  /// The cells of a push are scattered over the map: prefetching a few records ahead overlaps
+  /// their cache misses (measured: push is latency-bound without it).
+  static constexpr std::size_t kPrefetchAhead = 16;
+
+  static void prefetch_cell(std::int32_t cell, const std::uint16_t* counts, const CellSums* sums,
+                            const std::int64_t* stamps) {
+#if defined(__GNUC__) || defined(__clang__)
+    const auto i = static_cast<std::size_t>(cell);
+    __builtin_prefetch(counts + i, 1);
+    __builtin_prefetch(sums + i, 1);
+    if (stamps != nullptr) __builtin_prefetch(stamps + i, 0);
+#else
+    (void)cell, (void)counts, (void)sums, (void)stamps;
+#endif
+  }
   struct Record {
     std::int32_t cell;
     float max_height_m;

@@ -56,6 +56,8 @@ class ScanLayers {
           ScanCell{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(), 0.0f, 0.0f};
     }
     observed_.assign(index_.cell_count() + 1, 0);
+    sorted_.assign(index_.cell_count() + 1, 0);
+    row_starts_.assign(static_cast<std::size_t>(index_.size()) + 1, 0);
   }
 
   const WrapIndex& index() const { return index_; }
@@ -125,6 +127,7 @@ class ScanLayers {
   /// Completes the scan: certainty = 1 in every observed cell, obstacle = 1 where
   /// max - min > obstacle_threshold_m. Returns the number of obstacle cells.
   std::size_t finalize(float obstacle_threshold_m) {
+    sort_observed_by_row();
     std::size_t obstacles = 0;
     for (const std::int32_t c : observed_cells()) {
       const auto i = static_cast<std::size_t>(c);
@@ -138,11 +141,26 @@ class ScanLayers {
     finalized_ = true;
     return obstacles;
   }
+  /// Orders observed_cells() by storage row (a counting sort, O(cells + N)): consumers that walk
+  /// the list (CircularMapBuffer::push, and the expiry of the scan n pushes later) then sweep
+  /// memory forwards instead of jumping around the map.
+  void sort_observed_by_row() {
+    if (index_.power_of_two()) {
+      int shift = 0;
+      while ((1 << shift) < index_.size()) ++shift;
+      sort_observed([shift](std::int32_t c) { return static_cast<std::size_t>(c >> shift); });
+    } else {
+      const std::int32_t n = index_.size();
+      sort_observed([n](std::int32_t c) { return static_cast<std::size_t>(c / n); });
+    }
+  }
+
   /// True once finalize() ran after the last change.
   bool finalized() const { return finalized_; }
   std::size_t obstacle_cells() const { return obstacle_cells_; }
 
-  /// Storage indices of the observed cells, each once, in the order the scan first hit them.
+  /// Storage indices of the observed cells, each once: in the order the scan first hit them, and
+  /// ordered by storage row after finalize().
   CellList observed_cells() const { return CellList{observed_.data(), observed_count_}; }
 
   /// Global cell of a storage index inside the ROI.
@@ -213,6 +231,20 @@ class ScanLayers {
   std::vector<ScanCell> cells_;         // N² + the discard cells; 16 bytes per cell, one line per touch
   std::vector<std::int32_t> observed_;  // N² + 1 slots; the first observed_count_ are in use
   std::size_t observed_count_ = 0;
+  template <typename RowOf>
+  void sort_observed(RowOf row_of) {
+    std::fill(row_starts_.begin(), row_starts_.end(), 0);
+    for (std::size_t k = 0; k < observed_count_; ++k) ++row_starts_[row_of(observed_[k]) + 1];
+    for (std::size_t r = 0; r + 1 < row_starts_.size(); ++r) row_starts_[r + 1] += row_starts_[r];
+    for (std::size_t k = 0; k < observed_count_; ++k) {
+      const std::int32_t c = observed_[k];
+      sorted_[row_starts_[row_of(c)]++] = c;
+    }
+    observed_.swap(sorted_);
+  }
+
+  std::vector<std::int32_t> sorted_;     // scratch of sort_observed_by_row()
+  std::vector<std::size_t> row_starts_;  // N + 1 bucket offsets
   bool finalized_ = false;
   std::size_t obstacle_cells_ = 0;
 };
