@@ -119,6 +119,7 @@ class ScanRasterizer {
     std::int32_t sx0;
     std::int32_t sy0;
     std::int32_t discard;
+    std::int32_t log2n;  // log2(N) when N is a power of two, else -1
   };
 
   void setup(const Eigen::Matrix3f& rot, const Eigen::Vector3f& trans, const ScanLayers& out) {
@@ -139,6 +140,11 @@ class ScanRasterizer {
     frame_.sx0 = out.index().wrap(out.roi().origin_gx);
     frame_.sy0 = out.index().wrap(out.roi().origin_gy);
     frame_.discard = out.discard_index();
+    frame_.log2n = -1;
+    if (out.index().power_of_two()) {
+      frame_.log2n = 0;
+      while ((1 << frame_.log2n) < out.size()) ++frame_.log2n;
+    }
   }
 
   static std::uint32_t bits_of(float v) {
@@ -152,12 +158,43 @@ class ScanRasterizer {
     return v;
   }
 
+  /// Pass 2, double: the local ROI cell floor(x / res) - roi_origin, then the storage index (or a
+  /// discard cell). Returns the number of points kept.
+  template <bool kPowerOfTwo>
+  std::int32_t bin_cells(const Frame& frame, int count) {
+    const Frame f = frame;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
+    std::int32_t used = 0;
+    // The local ROI cell floor(x / res) - roi_origin. Adding kFloorOffset makes
+    // every value positive, so truncation is floor (an integer-cast floor that vectorizes; the
+    // offset costs < 1e-10 cell of rounding). |local| < 2 R + 4 < kFloorOffset by the radius clamp.
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const std::int32_t lx =
+          static_cast<std::int32_t>(static_cast<double>(wx_[i]) * f.inv_res - f.roi_gx0_offset) - kFloorOffset;
+      const std::int32_t ly =
+          static_cast<std::int32_t>(static_cast<double>(wy_[i]) * f.inv_res - f.roi_gy0_offset) - kFloorOffset;
+      const std::int32_t in_roi =
+          static_cast<std::int32_t>(static_cast<std::uint32_t>(lx) < static_cast<std::uint32_t>(f.roi_size)) &
+          static_cast<std::int32_t>(static_cast<std::uint32_t>(ly) < static_cast<std::uint32_t>(f.roi_size));
+      // Masking first keeps every intermediate in [0, 2N) for rejected points too.
+      std::int32_t cx = f.sx0 + (lx & -in_roi);
+      std::int32_t cy = f.sy0 + (ly & -in_roi);
+      cx -= f.n & -static_cast<std::int32_t>(cx >= f.n);
+      cy -= f.n & -static_cast<std::int32_t>(cy >= f.n);
+      const std::int32_t ok = cell_[i] & in_roi;
+      const std::int32_t discard = f.discard + (k & static_cast<std::int32_t>(ScanLayers::kDiscardCells - 1));
+      const std::int32_t row = kPowerOfTwo ? (cy << f.log2n) : cy * f.n;
+      cell_[i] = discard + ((row + cx - discard) & -ok);
+      used += ok;
+    }
+    return used;
+  }
+
   void process_chunk(int count, ScanLayers& out, ScanStats& stats) {
     const Frame f = frame_;
     const float lim = params_.max_abs_coordinate_m;
     const std::uint32_t tx_bits = bits_of(f.t[0]);
     const std::uint32_t ty_bits = bits_of(f.t[1]);
-    std::int32_t used = 0;
     std::int32_t invalid = 0;
     // Pass 1, float: validate, transform, radius. Rejected points get the sensor's (x, y) by a bit
     // mask (not a select, which GCC does not vectorize), so pass 2 sees bounded values only.
@@ -183,28 +220,9 @@ class ScanRasterizer {
       cell_[i] = ok;
       invalid += 1 - valid;
     }
-    // Pass 2, double: the local ROI cell floor(x / res) - roi_origin. Adding kFloorOffset makes
-    // every value positive, so truncation is floor (an integer-cast floor that vectorizes; the
-    // offset costs < 1e-10 cell of rounding). |local| < 2 R + 4 < kFloorOffset by the radius clamp.
-    for (int k = 0; k < count; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      const std::int32_t lx =
-          static_cast<std::int32_t>(static_cast<double>(wx_[i]) * f.inv_res - f.roi_gx0_offset) - kFloorOffset;
-      const std::int32_t ly =
-          static_cast<std::int32_t>(static_cast<double>(wy_[i]) * f.inv_res - f.roi_gy0_offset) - kFloorOffset;
-      const std::int32_t in_roi =
-          static_cast<std::int32_t>(static_cast<std::uint32_t>(lx) < static_cast<std::uint32_t>(f.roi_size)) &
-          static_cast<std::int32_t>(static_cast<std::uint32_t>(ly) < static_cast<std::uint32_t>(f.roi_size));
-      // Masking first keeps every intermediate in [0, 2N) for rejected points too.
-      std::int32_t cx = f.sx0 + (lx & -in_roi);
-      std::int32_t cy = f.sy0 + (ly & -in_roi);
-      cx -= f.n & -static_cast<std::int32_t>(cx >= f.n);
-      cy -= f.n & -static_cast<std::int32_t>(cy >= f.n);
-      const std::int32_t ok = cell_[i] & in_roi;
-      const std::int32_t discard = f.discard + (k & static_cast<std::int32_t>(ScanLayers::kDiscardCells - 1));
-      cell_[i] = discard + ((cy * f.n + cx - discard) & -ok);
-      used += ok;
-    }
+    // Pass 2 (see bin_cells); a power-of-two N uses a shift for the row offset, because SSE2 has
+    // no 32-bit vector multiply (measured: the emulated multiply was ~15% of the front end).
+    const std::int32_t used = f.log2n >= 0 ? bin_cells<true>(f, count) : bin_cells<false>(f, count);
     out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(count));
     stats.points_in += static_cast<std::size_t>(count);
     stats.points_used += static_cast<std::size_t>(used);
