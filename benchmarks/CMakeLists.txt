@@ -4,6 +4,7 @@ find_package(benchmark REQUIRED)
 add_executable(offroad_benchmarks
   bench_core.cpp
   bench_io.cpp
-  bench_sampler.cpp)
+  bench_sampler.cpp
+  bench_mapping.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")

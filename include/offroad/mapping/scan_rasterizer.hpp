@@ -1,0 +1,243 @@
+#pragma once
+/// \file
+/// `ScanRasterizer`: the paper's Algorithm 1. Points in the sensor frame plus a full 3D
+/// sensor-to-world pose in; a fresh ScanLayers (max / min height, certainty, obstacle) out.
+///
+/// Differences from the paper's listing, on purpose: the cell is floor(x / res) (the listing's
+/// int() truncation folds the cells either side of 0 together); the ROI radius is horizontal
+/// distance from the sensor's (x, y); points outside the ROI square are dropped too, so a radius
+/// larger than the map cannot wrap points onto the wrong cells; NaN / Inf / absurd points are
+/// skipped and counted.
+///
+/// Speed: points are gathered in chunks of kChunk; two branch-free passes that GCC vectorizes on
+/// plain SSE2 (float: validate, transform, radius; double: cell index with an integer-cast floor;
+/// arithmetic and bit masks only, no selects) bin them, then a scalar pass updates max / min.
+/// Rejected points go to a discard cell instead of a branch.
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "offroad/core/error.hpp"
+#include "offroad/core/math.hpp"
+#include "offroad/core/point_access.hpp"
+#include "offroad/grid/grid_index.hpp"
+#include "offroad/grid/scan_layers.hpp"
+
+namespace offroad {
+
+/// Configuration of a ScanRasterizer.
+struct ScanRasterizerParams {
+  /// Points farther than this horizontally from the sensor are not used (paper: ROI_radius).
+  double roi_radius_m = 25.0;
+  /// A cell is an obstacle when max - min height > this (paper: 0.5 m).
+  float obstacle_threshold_m = 0.5f;
+  /// Sensor-frame coordinates beyond ±this are absurd (a lidar reports < 300 m) and skipped.
+  float max_abs_coordinate_m = 1000.0f;
+
+  void validate() const {
+    require(std::isfinite(roi_radius_m) && roi_radius_m > 0.0, "roi_radius_m", "must be finite and > 0");
+    require(std::isfinite(obstacle_threshold_m) && obstacle_threshold_m >= 0.0f, "obstacle_threshold_m",
+            "must be finite and >= 0");
+    require(std::isfinite(max_abs_coordinate_m) && max_abs_coordinate_m > 0.0f, "max_abs_coordinate_m",
+            "must be finite and > 0");
+  }
+};
+
+/// What one rasterization did. points_in = points_used + points_rejected.
+struct ScanStats {
+  std::size_t points_in = 0;
+  std::size_t points_used = 0;
+  std::size_t points_rejected = 0;     ///< invalid + outside the ROI
+  std::size_t points_invalid = 0;      ///< NaN, Inf or |coordinate| > max_abs_coordinate_m
+  std::size_t points_outside_roi = 0;  ///< beyond roi_radius_m or outside the map's ROI square
+  std::size_t cells_observed = 0;
+  std::size_t obstacle_cells = 0;
+  bool pose_valid = true;  ///< false: the pose was not finite; nothing was rasterized
+};
+
+/// Algorithm 1 over any point range (see core/point_access.hpp for the accepted layouts).
+class ScanRasterizer {
+ public:
+  static constexpr int kChunk = 256;
+  /// Added before the integer cast so that truncation is floor (see process_chunk).
+  static constexpr std::int32_t kFloorOffset = 1 << 17;
+
+  explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {}
+
+  const ScanRasterizerParams& params() const { return params_; }
+
+  /// Resets `out` to a fresh scan centred on the sensor's (x, y), rasterizes `points` (sensor
+  /// frame) with `sensor_to_world`, and finalizes certainty and obstacle. No allocation.
+  template <typename Points>
+  ScanStats rasterize(const Points& points, const Eigen::Isometry3f& sensor_to_world, ScanLayers& out) {
+    ScanStats stats;
+    const Eigen::Matrix3f rot = sensor_to_world.linear();
+    const Eigen::Vector3f trans = sensor_to_world.translation();
+    if (!rot.allFinite() || !trans.allFinite() ||
+        !out.reset_centred_on(static_cast<double>(trans.x()), static_cast<double>(trans.y()))) {
+      stats.pose_valid = false;
+      stats.points_in = point_count(points);
+      stats.points_rejected = stats.points_in;
+      stats.points_invalid = stats.points_in;
+      return stats;
+    }
+    setup(rot, trans, out);
+    int k = 0;
+    for_each_point(points, [&](float x, float y, float z) {
+      x_[static_cast<std::size_t>(k)] = x;
+      y_[static_cast<std::size_t>(k)] = y;
+      z_[static_cast<std::size_t>(k)] = z;
+      if (++k == kChunk) {
+        process_chunk(kChunk, out, stats);
+        k = 0;
+      }
+    });
+    if (k > 0) process_chunk(k, out, stats);
+    stats.points_rejected = stats.points_in - stats.points_used;
+    stats.points_outside_roi = stats.points_rejected - stats.points_invalid;
+    stats.cells_observed = out.observed_cells().size();
+    stats.obstacle_cells = out.finalize(params_.obstacle_threshold_m);
+    return stats;
+  }
+
+ private:
+  /// Per-scan constants of the binning pass.
+  struct Frame {
+    float r[9];
+    float t[3];
+    float radius_sq;
+    double inv_res;
+    double roi_gx0_offset;  // ROI origin cell - kFloorOffset
+    double roi_gy0_offset;
+    std::int32_t roi_size;
+    std::int32_t n;
+    std::int32_t sx0;
+    std::int32_t sy0;
+    std::int32_t discard;
+    std::int32_t log2n;  // log2(N) when N is a power of two, else -1
+  };
+
+  void setup(const Eigen::Matrix3f& rot, const Eigen::Vector3f& trans, const ScanLayers& out) {
+    for (int row = 0; row < 3; ++row) {
+      for (int col = 0; col < 3; ++col) frame_.r[row * 3 + col] = rot(row, col);
+      frame_.t[row] = trans(row);
+    }
+    // Points beyond (R + 2) cells from the sensor are outside the ROI square anyway; clamping the
+    // radius there bounds the local cell values of pass 2 for any radius and resolution.
+    const double square_reach_m = (out.roi().size + 2.0) * out.resolution_m();
+    const double radius_m = std::min(params_.roi_radius_m, square_reach_m);
+    frame_.radius_sq = static_cast<float>(radius_m * radius_m);
+    frame_.inv_res = out.index().inv_resolution();
+    frame_.roi_gx0_offset = static_cast<double>(out.roi().origin_gx - kFloorOffset);
+    frame_.roi_gy0_offset = static_cast<double>(out.roi().origin_gy - kFloorOffset);
+    frame_.roi_size = out.roi().size;
+    frame_.n = out.size();
+    frame_.sx0 = out.index().wrap(out.roi().origin_gx);
+    frame_.sy0 = out.index().wrap(out.roi().origin_gy);
+    frame_.discard = out.discard_index();
+    frame_.log2n = -1;
+    if (out.index().power_of_two()) {
+      frame_.log2n = 0;
+      while ((1 << frame_.log2n) < out.size()) ++frame_.log2n;
+    }
+  }
+
+  static std::uint32_t bits_of(float v) {
+    std::uint32_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  }
+  static float float_of(std::uint32_t b) {
+    float v;
+    std::memcpy(&v, &b, sizeof v);
+    return v;
+  }
+
+  /// Pass 2, double: the local ROI cell floor(x / res) - roi_origin, then the storage index (or a
+  /// discard cell). Returns the number of points kept.
+  template <bool kPowerOfTwo>
+  std::int32_t bin_cells(const Frame& frame, int count) {
+    const Frame f = frame;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
+    std::int32_t used = 0;
+    // The local ROI cell floor(x / res) - roi_origin. Adding kFloorOffset makes
+    // every value positive, so truncation is floor (an integer-cast floor that vectorizes; the
+    // offset costs < 1e-10 cell of rounding). |local| < 2 R + 4 < kFloorOffset by the radius clamp.
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const std::int32_t lx =
+          static_cast<std::int32_t>(static_cast<double>(wx_[i]) * f.inv_res - f.roi_gx0_offset) - kFloorOffset;
+      const std::int32_t ly =
+          static_cast<std::int32_t>(static_cast<double>(wy_[i]) * f.inv_res - f.roi_gy0_offset) - kFloorOffset;
+      const std::int32_t in_roi =
+          static_cast<std::int32_t>(static_cast<std::uint32_t>(lx) < static_cast<std::uint32_t>(f.roi_size)) &
+          static_cast<std::int32_t>(static_cast<std::uint32_t>(ly) < static_cast<std::uint32_t>(f.roi_size));
+      // Masking first keeps every intermediate in [0, 2N) for rejected points too.
+      std::int32_t cx = f.sx0 + (lx & -in_roi);
+      std::int32_t cy = f.sy0 + (ly & -in_roi);
+      cx -= f.n & -static_cast<std::int32_t>(cx >= f.n);
+      cy -= f.n & -static_cast<std::int32_t>(cy >= f.n);
+      const std::int32_t ok = cell_[i] & in_roi;
+      const std::int32_t discard = f.discard + (k & static_cast<std::int32_t>(ScanLayers::kDiscardCells - 1));
+      const std::int32_t row = kPowerOfTwo ? (cy << f.log2n) : cy * f.n;
+      cell_[i] = discard + ((row + cx - discard) & -ok);
+      used += ok;
+    }
+    return used;
+  }
+
+  void process_chunk(int count, ScanLayers& out, ScanStats& stats) {
+    const Frame f = frame_;
+    const float lim = params_.max_abs_coordinate_m;
+    const std::uint32_t tx_bits = bits_of(f.t[0]);
+    const std::uint32_t ty_bits = bits_of(f.t[1]);
+    std::int32_t invalid = 0;
+    // Pass 1, float: validate, transform, radius. Rejected points get the sensor's (x, y) by a bit
+    // mask (not a select, which GCC does not vectorize), so pass 2 sees bounded values only.
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const float px = x_[i];
+      const float py = y_[i];
+      const float pz = z_[i];
+      // |c| <= lim is false for NaN and Inf: one comparison validates a coordinate.
+      const std::int32_t valid = static_cast<std::int32_t>(std::abs(px) <= lim) &
+                                 static_cast<std::int32_t>(std::abs(py) <= lim) &
+                                 static_cast<std::int32_t>(std::abs(pz) <= lim);
+      const float wx = f.r[0] * px + f.r[1] * py + f.r[2] * pz + f.t[0];
+      const float wy = f.r[3] * px + f.r[4] * py + f.r[5] * pz + f.t[1];
+      const float wz = f.r[6] * px + f.r[7] * py + f.r[8] * pz + f.t[2];
+      const float dx = wx - f.t[0];
+      const float dy = wy - f.t[1];
+      const std::int32_t ok = valid & static_cast<std::int32_t>(dx * dx + dy * dy < f.radius_sq);
+      const std::uint32_t keep = 0u - static_cast<std::uint32_t>(ok);
+      wx_[i] = float_of((bits_of(wx) & keep) | (tx_bits & ~keep));
+      wy_[i] = float_of((bits_of(wy) & keep) | (ty_bits & ~keep));
+      zw_[i] = wz;
+      cell_[i] = ok;
+      invalid += 1 - valid;
+    }
+    // Pass 2 (see bin_cells); a power-of-two N uses a shift for the row offset, because SSE2 has
+    // no 32-bit vector multiply (measured: the emulated multiply was ~15% of the front end).
+    const std::int32_t used = f.log2n >= 0 ? bin_cells<true>(f, count) : bin_cells<false>(f, count);
+    out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(count));
+    stats.points_in += static_cast<std::size_t>(count);
+    stats.points_used += static_cast<std::size_t>(used);
+    stats.points_invalid += static_cast<std::size_t>(invalid);
+  }
+
+  ScanRasterizerParams params_;
+  Frame frame_{};
+  alignas(64) std::array<float, kChunk> x_{};
+  alignas(64) std::array<float, kChunk> y_{};
+  alignas(64) std::array<float, kChunk> z_{};
+  alignas(64) std::array<float, kChunk> wx_{};
+  alignas(64) std::array<float, kChunk> wy_{};
+  alignas(64) std::array<float, kChunk> zw_{};
+  alignas(64) std::array<std::int32_t, kChunk> cell_{};
+};
+
+}  // namespace offroad
