@@ -19,3 +19,14 @@ if(OFFROAD_BUILD_TESTS)
   offroad_add_test(examples_common common/test_png_writer.cpp)
   target_link_libraries(offroad_test_examples_common PRIVATE offroad_examples_common)
 endif()
+
+# offroad_scan2map: one scan file in, map layers out (.npy + PNG previews).
+add_executable(offroad_scan2map scan2map.cpp)
+target_link_libraries(offroad_scan2map PRIVATE offroad_examples_common offroad_warnings)
+
+if(OFFROAD_BUILD_TESTS)
+  # The command-line tools as a user runs them.
+  offroad_add_test(tools tests/test_scan2map.cpp)
+  target_compile_definitions(offroad_test_tools PRIVATE "OFFROAD_SCAN2MAP_EXE=\"$<TARGET_FILE:offroad_scan2map>\"")
+  add_dependencies(offroad_test_tools offroad_scan2map)
+endif()

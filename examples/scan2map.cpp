@@ -1,0 +1,215 @@
+// offroad_scan2map: one lidar scan in, the map layers out (.npy + PNG previews).
+//
+//   offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512]
+//                    [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR
+//
+// The sensor sits at the pose (R = Rz(yaw) Ry(pitch) Rx(roll)); the map is centred on its x, y.
+// Every file is produced in a staging folder inside DIR and moved into place only when all of
+// them are written, so a failure leaves no partial output. The last line printed is
+//   points_in=<N> points_used=<N> points_rejected=<N> cells_observed=<N> obstacles=<N> ms=<t>
+// Exit status: 0 success, 2 bad arguments or unreadable input (one line naming the problem).
+
+#include <Eigen/Geometry>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "common/png_writer.hpp"
+#include "offroad/core/error.hpp"
+#include "offroad/grid/scan_layers.hpp"
+#include "offroad/io/kitti_reader.hpp"
+#include "offroad/io/npy_writer.hpp"
+#include "offroad/io/pcd_reader.hpp"
+#include "offroad/mapping/scan_rasterizer.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using offroad::GridArray;
+
+struct Options {
+  std::string kitti;
+  std::string pcd;
+  std::array<double, 6> pose{0, 0, 0, 0, 0, 0};
+  int size = 512;
+  double resolution_m = 0.2;
+  double roi_radius_m = 25.0;
+  float obstacle_threshold_m = 0.5f;
+  std::string out;
+};
+
+[[noreturn]] void fail(const std::string& message) {
+  std::fprintf(stderr, "offroad_scan2map: %s\n", message.c_str());
+  std::exit(2);
+}
+
+void usage_error(const std::string& problem) {
+  fail(problem +
+       " (usage: offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512] "
+       "[--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR)");
+}
+
+double parse_number(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value)) {
+    usage_error(flag + " expects a finite number, got '" + text + "'");
+  }
+  return value;
+}
+
+Options parse_options(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(flag + " needs a value");
+      return argv[++i];
+    };
+    if (flag == "--kitti") {
+      o.kitti = value();
+    } else if (flag == "--pcd") {
+      o.pcd = value();
+    } else if (flag == "--out") {
+      o.out = value();
+    } else if (flag == "--size") {
+      const double n = parse_number(flag, value());
+      if (n != static_cast<int>(n) || n < 1 || n > 8192) usage_error("--size expects a whole number in [1, 8192]");
+      o.size = static_cast<int>(n);
+    } else if (flag == "--resolution") {
+      o.resolution_m = parse_number(flag, value());
+    } else if (flag == "--roi-radius") {
+      o.roi_radius_m = parse_number(flag, value());
+    } else if (flag == "--obstacle-threshold") {
+      o.obstacle_threshold_m = static_cast<float>(parse_number(flag, value()));
+    } else if (flag == "--pose") {
+      const std::string text = value();
+      std::size_t start = 0;
+      for (int k = 0; k < 6; ++k) {
+        const std::size_t comma = text.find(',', start);
+        if ((k < 5) != (comma != std::string::npos)) usage_error("--pose expects six numbers x,y,z,roll,pitch,yaw");
+        o.pose[static_cast<std::size_t>(k)] = parse_number("--pose", text.substr(start, comma - start));
+        start = comma + 1;
+      }
+    } else if (flag == "--help" || flag == "-h") {
+      std::printf(
+          "offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512]\n"
+          "                 [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR\n");
+      std::exit(0);
+    } else {
+      usage_error("unknown argument '" + flag + "'");
+    }
+  }
+  if (o.kitti.empty() == o.pcd.empty()) usage_error("give exactly one of --kitti FILE or --pcd FILE");
+  if (o.out.empty()) usage_error("--out DIR is required");
+  return o;
+}
+
+/// One output layer: its file stem, its values and how its preview is drawn.
+struct Layer {
+  std::string name;
+  GridArray<float> values;
+  offroad::examples::RenderOptions render;
+};
+
+void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) fail(out_dir + ": cannot create the output folder: " + ec.message());
+  const fs::path staging = fs::path(out_dir) / ".offroad_scan2map.partial";
+  fs::remove_all(staging, ec);
+  fs::create_directories(staging, ec);
+  if (ec) fail(staging.string() + ": cannot create the staging folder: " + ec.message());
+  try {
+    for (const Layer& layer : layers) {
+      offroad::write_npy((staging / (layer.name + ".npy")).string(), layer.values);
+      offroad::examples::RenderOptions render = layer.render;
+      render.scale = layer.values.cols() <= 256 ? 2 : 1;
+      offroad::examples::write_png((staging / (layer.name + ".png")).string(),
+                                   offroad::examples::render_grid(layer.values, render));
+    }
+    for (const Layer& layer : layers) {
+      for (const char* ext : {".npy", ".png"}) {
+        fs::rename(staging / (layer.name + ext), fs::path(out_dir) / (layer.name + ext));
+      }
+    }
+  } catch (const std::exception& e) {
+    fs::remove_all(staging, ec);
+    fail(e.what());
+  }
+  fs::remove_all(staging, ec);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parse_options(argc, argv);
+
+  offroad::WrappingGridParams grid;
+  grid.size_cells = options.size;
+  grid.resolution_m = options.resolution_m;
+  offroad::ScanRasterizerParams raster;
+  raster.roi_radius_m = options.roi_radius_m;
+  raster.obstacle_threshold_m = options.obstacle_threshold_m;
+  try {
+    grid.validate();
+    raster.validate();
+  } catch (const offroad::InvalidParameter& e) {
+    usage_error(e.what());
+  }
+
+  offroad::PointCloudRead scan;
+  try {
+    scan = options.kitti.empty() ? offroad::read_pcd(options.pcd) : offroad::read_kitti_scan(options.kitti);
+  } catch (const offroad::Error& e) {
+    fail(e.what());
+  }
+
+  const auto& p = options.pose;
+  Eigen::Isometry3f sensor_to_world = Eigen::Isometry3f::Identity();
+  sensor_to_world.linear() =
+      (Eigen::AngleAxisd(p[5], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(p[4], Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(p[3], Eigen::Vector3d::UnitX()))
+          .toRotationMatrix()
+          .cast<float>();
+  sensor_to_world.translation() = Eigen::Vector3d(p[0], p[1], p[2]).cast<float>();
+
+  offroad::ScanLayers layers(grid);
+  offroad::ScanRasterizer rasterizer(raster);
+  const auto start = std::chrono::steady_clock::now();
+  const offroad::ScanStats stats = rasterizer.rasterize(scan.cloud.points(), sensor_to_world, layers);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+  std::vector<Layer> out(4);
+  out[0].name = "max_height";
+  out[1].name = "min_height";
+  out[2].name = "certainty";
+  out[3].name = "obstacle";
+  layers.extract(offroad::ScanLayer::kMaxHeight, out[0].values);
+  layers.extract(offroad::ScanLayer::kMinHeight, out[1].values);
+  layers.extract(offroad::ScanLayer::kCertainty, out[2].values);
+  layers.extract(offroad::ScanLayer::kObstacle, out[3].values);
+  // Heights share one colour range so the two previews compare directly.
+  const auto range_max = offroad::examples::finite_range(out[0].values);
+  const auto range_min = offroad::examples::finite_range(out[1].values);
+  for (int k = 0; k < 2; ++k) {
+    out[static_cast<std::size_t>(k)].render.min_value = std::min(range_max.first, range_min.first);
+    out[static_cast<std::size_t>(k)].render.max_value = std::max(range_max.second, range_min.second);
+  }
+  for (int k = 2; k < 4; ++k) {
+    out[static_cast<std::size_t>(k)].render.colormap = offroad::examples::Colormap::kGray;
+    out[static_cast<std::size_t>(k)].render.min_value = 0.0f;
+    out[static_cast<std::size_t>(k)].render.max_value = 1.0f;
+  }
+  write_outputs(out, options.out);
+
+  const std::size_t rejected = stats.points_rejected + scan.stats.zero_points_dropped;
+  std::printf("points_in=%zu points_used=%zu points_rejected=%zu cells_observed=%zu obstacles=%zu ms=%.3f\n",
+              scan.stats.records, stats.points_used, rejected, stats.cells_observed, stats.obstacle_cells, ms);
+  return 0;
+}

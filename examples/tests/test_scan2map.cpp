@@ -1,0 +1,195 @@
+// offroad_scan2map as a user runs it: real and synthetic scans in, .npy files and the summary
+// line out, and the documented failures (exit status 2, one line naming the file, no output).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "offroad/grid/scan_layers.hpp"
+#include "offroad/io/kitti_reader.hpp"
+#include "offroad/io/npy_writer.hpp"
+#include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad_test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ToolRun {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Scan2MapTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("offroad_scan2map_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  ToolRun run(const std::string& args) const {
+    const std::string cmd = std::string("\"") + OFFROAD_SCAN2MAP_EXE + "\" " + args + " >\"" +
+                            (dir_ / "stdout.txt").string() + "\" 2>\"" + (dir_ / "stderr.txt").string() + "\"";
+    ToolRun r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(dir_ / "stdout.txt");
+    r.err = slurp(dir_ / "stderr.txt");
+    return r;
+  }
+
+  fs::path write_kitti(const std::string& name, const std::vector<float>& xyzi) const {
+    const fs::path path = dir_ / name;
+    std::ofstream f(path, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(xyzi.data()), static_cast<std::streamsize>(xyzi.size() * sizeof(float)));
+    return path;
+  }
+
+  fs::path dir_;
+};
+
+/// The last line's key=value pairs.
+std::string field(const std::string& out, const std::string& key) {
+  const auto last = out.rfind("points_in=");
+  const auto at = out.find(key + "=", last);
+  if (last == std::string::npos || at == std::string::npos) return "";
+  const auto begin = at + key.size() + 1;
+  return out.substr(begin, out.find_first_of(" \n", begin) - begin);
+}
+
+TEST_F(Scan2MapTool, SyntheticScanLandsInTheExpectedCells) {
+  // Sensor at (10, -5, 2) yawed by 90 degrees: sensor +x is world +y.
+  const std::vector<float> pts = {
+      1.0f,  0.0f,  -2.0f, 5.0f,  // world (10, -4, 0)
+      1.0f,  0.0f,  -1.2f, 5.0f,  // same cell, 0.8 m higher -> obstacle
+      0.0f,  0.0f,  0.0f,  7.0f,  // "no return": dropped
+      0.0f,  -3.0f, -1.5f, 1.0f,  // world (13, -5, 0.5)
+      50.0f, 0.0f,  0.0f,  1.0f,  // beyond the 25 m ROI radius
+  };
+  const fs::path scan = write_kitti("scan.bin", pts);
+  const ToolRun r =
+      run("--kitti " + scan.string() + " --pose 10,-5,2,0,0,1.5707963267948966 --size 64 --resolution 0.5 " + "--out " +
+          (dir_ / "out").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(field(r.out, "points_in"), "5");
+  EXPECT_EQ(field(r.out, "points_used"), "3");
+  EXPECT_EQ(field(r.out, "points_rejected"), "2");
+  EXPECT_EQ(field(r.out, "cells_observed"), "2");
+  EXPECT_EQ(field(r.out, "obstacles"), "1");
+
+  const auto max_h = offroad::read_npy_float32((dir_ / "out" / "max_height.npy").string());
+  const auto min_h = offroad::read_npy_float32((dir_ / "out" / "min_height.npy").string());
+  const auto cert = offroad::read_npy_float32((dir_ / "out" / "certainty.npy").string());
+  const auto obst = offroad::read_npy_float32((dir_ / "out" / "obstacle.npy").string());
+  ASSERT_EQ(max_h.rows(), 64);
+  ASSERT_EQ(max_h.cols(), 64);
+  // Map centred on (10, -5): view cell = floor(p / 0.5) - floor(c / 0.5) + 32.
+  auto cell = [](double x, double y) {
+    return Eigen::Vector2i(static_cast<int>(std::floor(x / 0.5) - 20 + 32),
+                           static_cast<int>(std::floor(y / 0.5) + 10 + 32));
+  };
+  const Eigen::Vector2i a = cell(10.0, -4.0);
+  const Eigen::Vector2i b = cell(13.0, -5.0);
+  EXPECT_NEAR(max_h(a.y(), a.x()), 0.8f, 1e-5f);
+  EXPECT_NEAR(min_h(a.y(), a.x()), 0.0f, 1e-5f);
+  EXPECT_EQ(obst(a.y(), a.x()), 1.0f);
+  EXPECT_NEAR(max_h(b.y(), b.x()), 0.5f, 1e-5f);
+  EXPECT_EQ(obst(b.y(), b.x()), 0.0f);
+  EXPECT_EQ(cert.sum(), 2.0f);
+  EXPECT_EQ(max_h.isNaN().count(), 64 * 64 - 2);
+  for (const char* png : {"max_height.png", "min_height.png", "certainty.png", "obstacle.png"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "out" / png)) << png;
+  }
+}
+
+TEST_F(Scan2MapTool, PcdInputGivesTheSameLayersAsKitti) {
+  const fs::path kitti = write_kitti("scan.bin", {1.0f, 2.0f, 0.5f, 0.0f, -3.0f, 1.0f, 0.25f, 0.0f});
+  const fs::path pcd = dir_ / "scan.pcd";
+  std::ofstream(pcd) << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+                        "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 0.5\n-3 1 0.25\n";
+  ASSERT_EQ(run("--kitti " + kitti.string() + " --size 32 --out " + (dir_ / "k").string()).status, 0);
+  const ToolRun r = run("--pcd " + pcd.string() + " --size 32 --out " + (dir_ / "p").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto k = offroad::read_npy_float32((dir_ / "k" / "max_height.npy").string());
+  const auto p = offroad::read_npy_float32((dir_ / "p" / "max_height.npy").string());
+  ASSERT_EQ(k.rows(), p.rows());
+  EXPECT_TRUE((k.isNaN() == p.isNaN()).all());
+  EXPECT_TRUE((k.isNaN() || k == p).all());
+}
+
+TEST_F(Scan2MapTool, RealRellisScanMatchesTheLibraryCellByCell) {
+  OFFROAD_REQUIRE_DATA(scan, "lidar/rellis3d_vlp32c_000104.bin");
+  const ToolRun r =
+      run("--kitti " + scan.string() + " --pose 3,-2,1.1,0.02,-0.03,0.7 --out " + (dir_ / "out").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(field(r.out, "points_in"), "37334");
+
+  // The same scan through the library in-process.
+  const auto cloud = offroad::read_kitti_scan(scan.string());
+  offroad::ScanLayers layers(offroad::WrappingGridParams{});
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();
+  pose.linear() =
+      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(-0.03, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix()
+          .cast<float>();
+  pose.translation() = Eigen::Vector3f(3.0f, -2.0f, 1.1f);
+  const auto stats = offroad::ScanRasterizer().rasterize(cloud.cloud.points(), pose, layers);
+  EXPECT_EQ(field(r.out, "points_used"), std::to_string(stats.points_used));
+  EXPECT_EQ(field(r.out, "obstacles"), std::to_string(stats.obstacle_cells));
+  offroad::GridArray<float> expected;
+  layers.extract(offroad::ScanLayer::kMinHeight, expected);
+  const auto got = offroad::read_npy_float32((dir_ / "out" / "min_height.npy").string());
+  ASSERT_EQ(got.rows(), 512);
+  EXPECT_TRUE((got.isNaN() == expected.isNaN()).all());
+  EXPECT_TRUE((got.isNaN() || got == expected).all());
+}
+
+TEST_F(Scan2MapTool, MissingFileFailsWithOneLineAndNoOutput) {
+  const ToolRun r = run("--kitti " + (dir_ / "nope.bin").string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("nope.bin"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_TRUE(!fs::exists(dir_ / "out") || fs::is_empty(dir_ / "out"));
+}
+
+TEST_F(Scan2MapTool, TruncatedFileFailsWithNoPartialOutput) {
+  const fs::path scan = dir_ / "short.bin";
+  std::ofstream(scan, std::ios::binary) << std::string(17, 'x');
+  const ToolRun r = run("--kitti " + scan.string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("short.bin"), std::string::npos) << r.err;
+  EXPECT_TRUE(!fs::exists(dir_ / "out") || fs::is_empty(dir_ / "out"));
+}
+
+TEST_F(Scan2MapTool, BadArgumentsExitWithStatusTwo) {
+  const fs::path scan = write_kitti("scan.bin", {1.0f, 1.0f, 1.0f, 0.0f});
+  for (const std::string& args : {"--kitti " + scan.string(), "--kitti " + scan.string() + " --out x --size abc",
+                                  "--kitti " + scan.string() + " --out x --pose 1,2,3",
+                                  "--kitti " + scan.string() + " --out x --resolution -1", std::string("--out x")}) {
+    const ToolRun r = run(args);
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_FALSE(r.err.empty()) << args;
+  }
+}
+
+}  // namespace
