@@ -2,6 +2,21 @@ find_package(benchmark REQUIRED)
 
 # offroad_benchmarks: one source file per component.
 add_executable(offroad_benchmarks
-  bench_core.cpp)
+  bench_core.cpp
+  bench_astar.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
+
+# Boost.Graph is the peer of AStarGrid in bench_astar.cpp: a benchmark-only, header-only dependency
+# (Debian libboost-graph-dev), never one of the library. Without it the peer benchmark is left out.
+find_package(Boost 1.65 QUIET)
+if(Boost_FOUND)
+  target_link_libraries(offroad_benchmarks PRIVATE Boost::headers)
+  target_compile_definitions(offroad_benchmarks PRIVATE OFFROAD_HAVE_BOOST_GRAPH=1)
+else()
+  message(STATUS "offroad: Boost not found, AStar/boost_graph benchmark disabled")
+endif()
+
+# offroad_movingai MAP SCEN: the MovingAI runner for AStarGrid (lands in build/bin/).
+add_executable(offroad_movingai offroad_movingai.cpp)
+target_link_libraries(offroad_movingai PRIVATE offroad::offroad offroad_warnings)

@@ -1,0 +1,706 @@
+#pragma once
+/// \file
+/// AStarGrid: optimal 8-connected A* over any per-cell cost grid (the paper's medium-range planner).
+///
+/// A *cost source* is any type `C` with
+///   - `int width() const`, `int height() const`, and
+///   - `c.cost(ix, iy)` or `c(ix, iy)` returning a floating-point cost (lethal when is_lethal(),
+///     i.e. +inf or NaN) or a `bool` occupancy (true = occupied = lethal, false = cost 0);
+///   - optionally `geometry()` returning a GridGeometry (its resolution scales the costs and places
+///     the world points; without it cells are 1 unit wide with cell (0, 0) at the origin).
+/// `offroad::CostView` (GridView<const float>), GridView<const double>, GridView<const bool> and a
+/// user struct over a plain occupancy array all qualify.
+///
+/// Edge cost between 8-neighbours a -> b (documented in docs/astar.md):
+///   step_cells * resolution_m * (distance_weight + cost_weight * (c'(a) + c'(b)) / 2),
+/// step_cells = 1 or sqrt(2), c'(x) = max(cost(x), min_cell_cost). The heuristic (Euclidean,
+/// octile or zero) is multiplied by the cheapest possible step per metre,
+/// resolution_m * (distance_weight + cost_weight * min_cell_cost), so it stays admissible and
+/// consistent on weighted grids.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "offroad/core/assert.hpp"
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_geometry.hpp"
+
+namespace offroad {
+
+/// Heuristic policy. All are multiplied by the cheapest step per metre (admissible on weighted grids).
+enum class AStarHeuristic : std::uint8_t {
+  Euclidean,  ///< straight-line distance: the paper's choice
+  Octile,     ///< exact 8-connected distance on a free grid: tighter, fewer expansions
+  Zero,       ///< no heuristic: Dijkstra
+};
+
+/// Whether a diagonal move may squeeze past a lethal orthogonal neighbour.
+enum class CornerCutting : std::uint8_t {
+  Forbidden,  ///< a diagonal needs both orthogonal neighbours free (the MovingAI rule)
+  Allowed,    ///< only the target cell must be free
+};
+
+/// Configuration of AStarGrid.
+struct AStarGridParams {
+  AStarHeuristic heuristic = AStarHeuristic::Euclidean;
+  CornerCutting corner_cutting = CornerCutting::Forbidden;
+  /// Cost per metre travelled over a cell of cost min_cell_cost (> 0).
+  double distance_weight = 1.0;
+  /// Cost per metre per unit of cell cost (>= 0).
+  double cost_weight = 1.0;
+  /// Cell costs below this floor are raised to it (>= 0); a higher floor tightens the heuristic.
+  double min_cell_cost = 0.0;
+  /// When the goal is lethal or unreachable, return the path to the reachable cell closest to it
+  /// (status ReachedClosest) instead of NoPath.
+  bool fallback_to_closest = true;
+  /// A start inside a lethal cell escapes to the nearest free cell within this distance (metres,
+  /// between cell centres); 0 disables the escape (status InvalidStart).
+  double max_start_escape_m = std::numeric_limits<double>::infinity();
+  /// Expansion budget per search; 0 = unlimited. When spent, the search returns the path to the
+  /// expanded cell closest to the goal with status BudgetExhausted.
+  std::size_t max_expansions = 0;
+  /// Also compute the line-of-sight shortcut of the path (AStarResult::shortcut).
+  bool shortcut = false;
+
+  /// Throws InvalidParameter naming the offending field.
+  void validate() const {
+    require(std::isfinite(distance_weight) && distance_weight > 0.0, "distance_weight", "must be finite and > 0");
+    require(std::isfinite(cost_weight) && cost_weight >= 0.0, "cost_weight", "must be finite and >= 0");
+    require(std::isfinite(min_cell_cost) && min_cell_cost >= 0.0, "min_cell_cost", "must be finite and >= 0");
+    require(max_start_escape_m >= 0.0, "max_start_escape_m", "must be >= 0 (infinity for no limit)");
+    require(heuristic == AStarHeuristic::Euclidean || heuristic == AStarHeuristic::Octile ||
+                heuristic == AStarHeuristic::Zero,
+            "heuristic", "unknown value");
+    require(corner_cutting == CornerCutting::Forbidden || corner_cutting == CornerCutting::Allowed, "corner_cutting",
+            "unknown value");
+  }
+};
+
+/// Outcome of a search.
+enum class AStarStatus : std::uint8_t {
+  Reached,          ///< the path ends at the goal (after projection into the map)
+  ReachedClosest,   ///< goal lethal or unreachable: the path ends at the reachable cell closest to it
+  BudgetExhausted,  ///< max_expansions spent: the path ends at the expanded cell closest to the goal
+  NoPath,           ///< goal lethal or unreachable and fallback_to_closest is off
+  InvalidStart,     ///< start outside the map, or lethal with no free cell within max_start_escape_m
+  InvalidGoal,      ///< goal coordinates not finite
+};
+
+/// Name of a status, for logs and tools.
+inline const char* to_string(AStarStatus status) {
+  switch (status) {
+    case AStarStatus::Reached:
+      return "Reached";
+    case AStarStatus::ReachedClosest:
+      return "ReachedClosest";
+    case AStarStatus::BudgetExhausted:
+      return "BudgetExhausted";
+    case AStarStatus::NoPath:
+      return "NoPath";
+    case AStarStatus::InvalidStart:
+      return "InvalidStart";
+    case AStarStatus::InvalidGoal:
+      return "InvalidGoal";
+  }
+  return "Unknown";
+}
+
+/// Result of AStarGrid::plan. Reuse one object across searches: its vectors keep their capacity.
+struct AStarResult {
+  AStarStatus status = AStarStatus::NoPath;
+  /// The 8-connected path, start first (the escaped start when start_escaped) to end_cell.
+  std::vector<Eigen::Vector2i> cells;
+  /// World centre of each cell of `cells` (through the source's GridGeometry).
+  std::vector<Eigen::Vector2d> points;
+  /// Line-of-sight shortcut of `points` (first and last kept), only when AStarGridParams::shortcut.
+  std::vector<Eigen::Vector2d> shortcut;
+  /// Cost of `cells` (see the edge cost in the file comment); +inf without a path.
+  double cost = std::numeric_limits<double>::infinity();
+  /// Cells expanded (closed) by the search.
+  std::size_t expansions = 0;
+  /// Start cell searched from (differs from the requested one when start_escaped).
+  Eigen::Vector2i start_cell{0, 0};
+  /// Goal cell searched towards (the requested goal clamped into the map when goal_projected).
+  Eigen::Vector2i goal_cell{0, 0};
+  /// Last cell of the path.
+  Eigen::Vector2i end_cell{0, 0};
+  bool start_escaped = false;
+  bool goal_projected = false;
+
+  /// True when `cells` holds a path (Reached, ReachedClosest or BudgetExhausted).
+  bool has_path() const {
+    return status == AStarStatus::Reached || status == AStarStatus::ReachedClosest ||
+           status == AStarStatus::BudgetExhausted;
+  }
+};
+
+namespace detail {
+
+template <typename C, typename = void>
+struct AStarHasCostMethod : std::false_type {};
+template <typename C>
+struct AStarHasCostMethod<C, std::void_t<decltype(std::declval<const C&>().cost(0, 0))>> : std::true_type {};
+
+template <typename C, typename = void>
+struct AStarHasGeometry : std::false_type {};
+template <typename C>
+struct AStarHasGeometry<C, std::void_t<decltype(GridGeometry(std::declval<const C&>().geometry()))>> : std::true_type {
+};
+
+template <typename C, bool kHasCost = AStarHasCostMethod<C>::value>
+struct AStarRawCost {
+  using type = std::decay_t<decltype(std::declval<const C&>()(0, 0))>;
+};
+template <typename C>
+struct AStarRawCost<C, true> {
+  using type = std::decay_t<decltype(std::declval<const C&>().cost(0, 0))>;
+};
+
+/// Cost of cell (ix, iy) of a cost source as float (lethal = inf or NaN).
+template <typename C>
+inline float astar_cell_cost(const C& costs, int ix, int iy) {
+  using Raw = typename AStarRawCost<C>::type;
+  static_assert(std::is_same_v<Raw, bool> || std::is_floating_point_v<Raw>,
+                "an AStarGrid cost source must return a floating-point cost (lethal = inf/NaN) or a bool "
+                "occupancy (true = lethal); wrap integer grids in a struct with a cost(ix, iy) member");
+  Raw value;
+  if constexpr (AStarHasCostMethod<C>::value) {
+    value = costs.cost(ix, iy);
+  } else {
+    value = costs(ix, iy);
+  }
+  if constexpr (std::is_same_v<Raw, bool>) {
+    return value ? kLethalCost : 0.0f;
+  } else {
+    return static_cast<float>(value);
+  }
+}
+
+template <typename C>
+inline GridGeometry astar_geometry(const C& costs) {
+  if constexpr (AStarHasGeometry<C>::value) {
+    return GridGeometry(costs.geometry());
+  } else {
+    GridGeometry g;
+    g.width = costs.width();
+    g.height = costs.height();
+    g.resolution_m = 1.0;
+    return g;
+  }
+}
+
+}  // namespace detail
+
+/// A* on 8-connected cost grids with preallocated flat state: after the first search on a grid
+/// size, searches allocate nothing (except growing an AStarResult past its previous capacity).
+/// Not thread-safe: use one instance per thread.
+class AStarGrid {
+ public:
+  explicit AStarGrid(const AStarGridParams& params = AStarGridParams{}) : params_(params) { params_.validate(); }
+
+  const AStarGridParams& params() const { return params_; }
+  /// Replaces the parameters (validated; throws InvalidParameter).
+  void set_params(const AStarGridParams& params) {
+    params.validate();
+    params_ = params;
+  }
+
+  /// Preallocates the state for a width x height grid (plan() does it on a size change).
+  void reserve(int width, int height) {
+    OFFROAD_ASSERT(width >= 0 && height >= 0, "grid size must be non-negative");
+    if (width == width_ && height == height_) return;
+    width_ = width;
+    height_ = height;
+    pitch_ = static_cast<std::uint32_t>(width) + 2;
+    const std::size_t cells = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height) + 2);
+    nodes_.reset(new Node[cells]);
+    std::fill(nodes_.get(), nodes_.get() + cells, Node{0.0, 0u, 0u});
+    factor_.reset(new float[cells]);
+    // The one-cell lethal border is what lets the inner loop skip bounds checks.
+    std::fill(factor_.get(), factor_.get() + cells, kLethalCost);
+    // Each expansion pushes at most 8 entries, so 8 per cell bounds the queue: it never grows.
+    // new[] of a trivial type leaves the pages untouched until used.
+    queue_capacity_ = 8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 2;
+    heap_.reset(new Entry[queue_capacity_]);
+    stack_.reset(new Entry[queue_capacity_]);
+    generation_ = 0;
+  }
+
+  /// Plans from cell `start` to cell `goal` (a goal outside the map is projected into it).
+  template <typename Costs>
+  AStarResult plan(const Costs& costs, const Eigen::Vector2i& start, const Eigen::Vector2i& goal) {
+    AStarResult result;
+    plan(costs, start, goal, result);
+    return result;
+  }
+
+  /// As above, filling `out` (reusing its capacity); returns out.status.
+  template <typename Costs>
+  AStarStatus plan(const Costs& costs, const Eigen::Vector2i& start, const Eigen::Vector2i& goal, AStarResult& out) {
+    const GridGeometry geometry = detail::astar_geometry(costs);
+    OFFROAD_ASSERT(geometry.width == costs.width() && geometry.height == costs.height(),
+                   "the source geometry must match its size");
+    reset_result(out);
+    const int w = costs.width();
+    const int h = costs.height();
+    if (w <= 0 || h <= 0 || !geometry.contains(start.x(), start.y())) {
+      out.status = AStarStatus::InvalidStart;
+      return out.status;
+    }
+    reserve(w, h);
+    load(costs, geometry.resolution_m);
+    return search(geometry, start, goal, out);
+  }
+
+  /// Plans between world points (metres) through the source's geometry; the start must lie in the map.
+  template <typename Costs>
+  AStarStatus plan_world(const Costs& costs, const Eigen::Vector2d& start_xy, const Eigen::Vector2d& goal_xy,
+                         AStarResult& out) {
+    const GridGeometry geometry = detail::astar_geometry(costs);
+    if (!std::isfinite(goal_xy.x()) || !std::isfinite(goal_xy.y())) {
+      reset_result(out);
+      out.status = AStarStatus::InvalidGoal;
+      return out.status;
+    }
+    if (!std::isfinite(start_xy.x()) || !std::isfinite(start_xy.y())) {
+      reset_result(out);
+      out.status = AStarStatus::InvalidStart;
+      return out.status;
+    }
+    return plan(costs, world_to_cell(geometry, start_xy), world_to_cell(geometry, goal_xy), out);
+  }
+
+  /// By-value form of plan_world.
+  template <typename Costs>
+  AStarResult plan_world(const Costs& costs, const Eigen::Vector2d& start_xy, const Eigen::Vector2d& goal_xy) {
+    AStarResult result;
+    plan_world(costs, start_xy, goal_xy, result);
+    return result;
+  }
+
+ private:
+  /// Per-cell search state: 16 bytes, so a neighbour row is one or two cache lines.
+  struct Node {
+    double g;
+    /// generation << 4 | closed bit (8) | index of the move that reached the cell (0..7).
+    std::uint32_t tag;
+    std::uint32_t unused;
+  };
+  struct Entry {
+    float f;
+    std::uint32_t node;
+  };
+  static constexpr std::uint32_t kClosed = 8u;
+  static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1u;
+  static constexpr double kSqrt2 = 1.4142135623730950488;
+
+  static Eigen::Vector2i world_to_cell(const GridGeometry& g, const Eigen::Vector2d& p) {
+    // Clamp far away points before the int conversion; projection clamps them into the map anyway.
+    const double limit = 1e9;
+    const double cx = std::clamp(std::floor(p.x() / g.resolution_m) - static_cast<double>(g.origin_gx), -limit, limit);
+    const double cy = std::clamp(std::floor(p.y() / g.resolution_m) - static_cast<double>(g.origin_gy), -limit, limit);
+    return {static_cast<int>(cx), static_cast<int>(cy)};
+  }
+
+  static void reset_result(AStarResult& out) {
+    out.status = AStarStatus::NoPath;
+    out.cells.clear();
+    out.points.clear();
+    out.shortcut.clear();
+    out.cost = std::numeric_limits<double>::infinity();
+    out.expansions = 0;
+    out.start_escaped = false;
+    out.goal_projected = false;
+  }
+
+  std::uint32_t index_of(int ix, int iy) const {
+    return (static_cast<std::uint32_t>(iy) + 1u) * pitch_ + static_cast<std::uint32_t>(ix) + 1u;
+  }
+
+  /// Fills the padded factor grid: half the cost per cell step, lethal kept as inf/NaN.
+  template <typename Costs>
+  void load(const Costs& costs, double resolution_m) {
+    const float base = static_cast<float>(0.5 * resolution_m * params_.distance_weight);
+    const float slope = static_cast<float>(0.5 * resolution_m * params_.cost_weight);
+    const float floor_cost = static_cast<float>(params_.min_cell_cost);
+    for (int iy = 0; iy < height_; ++iy) {
+      float* row = factor_.get() + index_of(0, iy);
+      for (int ix = 0; ix < width_; ++ix) {
+        const float c = detail::astar_cell_cost(costs, ix, iy);
+        row[ix] = is_lethal(c) ? kLethalCost : base + slope * std::max(c, floor_cost);
+      }
+    }
+  }
+
+  bool free_at(std::uint32_t index) const { return factor_[index] < kLethalCost; }
+
+  /// Nearest free cell (Euclidean, in cells) to (cx, cy) within squared radius max_d2; returns the
+  /// squared distance (or -1 when none) and the cell through `found`.
+  std::int64_t nearest_free(int cx, int cy, double max_d2, Eigen::Vector2i& found) const {
+    if (free_at(index_of(cx, cy))) {
+      found = {cx, cy};
+      return 0;
+    }
+    std::int64_t best = -1;
+    const int max_r = std::max(std::max(cx, width_ - 1 - cx), std::max(cy, height_ - 1 - cy));
+    for (int r = 1; r <= max_r; ++r) {
+      const std::int64_t r2 = static_cast<std::int64_t>(r) * r;
+      if (static_cast<double>(r2) > max_d2) break;
+      if (best >= 0 && r2 > best) break;
+      auto visit = [&](int x, int y) {
+        if (x < 0 || y < 0 || x >= width_ || y >= height_ || !free_at(index_of(x, y))) return;
+        const std::int64_t d2 =
+            static_cast<std::int64_t>(x - cx) * (x - cx) + static_cast<std::int64_t>(y - cy) * (y - cy);
+        if (static_cast<double>(d2) <= max_d2 && (best < 0 || d2 < best)) {
+          best = d2;
+          found = {x, y};
+        }
+      };
+      for (int dx = -r; dx <= r; ++dx) {
+        visit(cx + dx, cy - r);
+        visit(cx + dx, cy + r);
+      }
+      for (int dy = -r + 1; dy <= r - 1; ++dy) {
+        visit(cx - r, cy + dy);
+        visit(cx + r, cy + dy);
+      }
+    }
+    return best;
+  }
+
+  AStarStatus search(const GridGeometry& geometry, const Eigen::Vector2i& start_in, const Eigen::Vector2i& goal_in,
+                     AStarResult& out) {
+    Eigen::Vector2i start = start_in;
+    if (!free_at(index_of(start.x(), start.y()))) {
+      const double r_cells = params_.max_start_escape_m / geometry.resolution_m;
+      const double max_d2 = std::isfinite(r_cells) ? r_cells * r_cells * (1.0 + 1e-12) : 1e300;
+      if (nearest_free(start.x(), start.y(), max_d2, start) < 0) {
+        out.status = AStarStatus::InvalidStart;
+        return out.status;
+      }
+      out.start_escaped = true;
+    }
+    Eigen::Vector2i goal{std::clamp(goal_in.x(), 0, width_ - 1), std::clamp(goal_in.y(), 0, height_ - 1)};
+    out.goal_projected = goal != goal_in;
+    out.start_cell = start;
+    out.goal_cell = goal;
+
+    // The exact lower bound on the distance any reachable cell can have to a lethal goal: reaching
+    // it ends the search early instead of exhausting the whole reachable region.
+    const bool goal_lethal = !free_at(index_of(goal.x(), goal.y()));
+    std::int64_t stop_d2 = 0;
+    if (goal_lethal) {
+      Eigen::Vector2i unused;
+      stop_d2 = nearest_free(goal.x(), goal.y(), 1e300, unused);
+    }
+
+    const double hscale =
+        geometry.resolution_m * (params_.distance_weight + params_.cost_weight * params_.min_cell_cost);
+    const bool cut = params_.corner_cutting == CornerCutting::Allowed;
+    SearchOutcome outcome{};
+    switch (params_.heuristic) {
+      case AStarHeuristic::Octile:
+        outcome = cut ? run<AStarHeuristic::Octile, true>(start, goal, hscale, goal_lethal, stop_d2)
+                      : run<AStarHeuristic::Octile, false>(start, goal, hscale, goal_lethal, stop_d2);
+        break;
+      case AStarHeuristic::Euclidean:
+        outcome = cut ? run<AStarHeuristic::Euclidean, true>(start, goal, hscale, goal_lethal, stop_d2)
+                      : run<AStarHeuristic::Euclidean, false>(start, goal, hscale, goal_lethal, stop_d2);
+        break;
+      case AStarHeuristic::Zero:
+        outcome = cut ? run<AStarHeuristic::Zero, true>(start, goal, hscale, goal_lethal, stop_d2)
+                      : run<AStarHeuristic::Zero, false>(start, goal, hscale, goal_lethal, stop_d2);
+        break;
+    }
+    out.expansions = outcome.expansions;
+    if (outcome.status == AStarStatus::ReachedClosest && !params_.fallback_to_closest) {
+      out.status = AStarStatus::NoPath;
+      return out.status;
+    }
+    out.status = outcome.status;
+    extract_path(outcome.end, geometry, out);
+    return out.status;
+  }
+
+  struct SearchOutcome {
+    AStarStatus status;
+    std::uint32_t end;
+    std::size_t expansions;
+  };
+
+  template <AStarHeuristic H>
+  static double heuristic(int x, int y, int gx, int gy, double hscale) {
+    if constexpr (H == AStarHeuristic::Zero) {
+      (void)x, (void)y, (void)gx, (void)gy, (void)hscale;
+      return 0.0;
+    } else {
+      const double dx = std::abs(static_cast<double>(x - gx));
+      const double dy = std::abs(static_cast<double>(y - gy));
+      if constexpr (H == AStarHeuristic::Octile) {
+        return hscale * (std::max(dx, dy) + (kSqrt2 - 1.0) * std::min(dx, dy));
+      } else {
+        return hscale * std::sqrt(dx * dx + dy * dy);
+      }
+    }
+  }
+
+  void heap_push(std::size_t& size, Entry e) {
+    Entry* heap = heap_.get();
+    std::size_t hole = size++;
+    while (hole > 0) {
+      const std::size_t parent = (hole - 1) >> 1;
+      if (!(e.f < heap[parent].f)) break;
+      heap[hole] = heap[parent];
+      hole = parent;
+    }
+    heap[hole] = e;
+  }
+
+  /// Pops the minimum: moves the hole to the bottom along the smaller children (one comparison per
+  /// level, no bounds branch thanks to the +inf sentinel after the last element), then sifts the
+  /// last element up from there. It usually settles at the bottom, so this beats the textbook
+  /// two-comparison sift-down.
+  Entry heap_pop(std::size_t& size) {
+    Entry* heap = heap_.get();
+    const Entry top = heap[0];
+    --size;
+    const Entry last = heap[size];
+    heap[size] = Entry{std::numeric_limits<float>::infinity(), 0u};
+    std::size_t hole = 0;
+    for (;;) {
+      std::size_t child = 2 * hole + 1;
+      if (child >= size) break;
+      child += static_cast<std::size_t>(heap[child + 1].f < heap[child].f);
+      heap[hole] = heap[child];
+      hole = child;
+    }
+    while (hole > 0) {
+      const std::size_t parent = (hole - 1) >> 1;
+      if (!(last.f < heap[parent].f)) break;
+      heap[hole] = heap[parent];
+      hole = parent;
+    }
+    heap[hole] = last;
+    return top;
+  }
+
+  template <AStarHeuristic H, bool kCornerCutting>
+  SearchOutcome run(const Eigen::Vector2i& start, const Eigen::Vector2i& goal, double hscale, bool goal_lethal,
+                    std::int64_t stop_d2) {
+    if (generation_ >= kMaxGeneration) {
+      for (std::size_t i = 0, n = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height_) + 2); i < n;
+           ++i) {
+        nodes_[i].tag = 0;
+      }
+      generation_ = 0;
+    }
+    ++generation_;
+    const std::uint32_t gen = generation_;
+    const std::uint32_t gen_tag = gen << 4;
+    const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
+    // Moves 0-3 straight, 4-7 diagonal; for a diagonal, the two orthogonal moves it passes.
+    const std::int32_t dx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+    const std::int32_t dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+    std::int32_t offset[8];
+    for (int k = 0; k < 8; ++k) offset[k] = dy[k] * pitch + dx[k];
+    const double step[8] = {1.0, 1.0, 1.0, 1.0, kSqrt2, kSqrt2, kSqrt2, kSqrt2};
+
+    Node* const nodes = nodes_.get();
+    const float* const factor = factor_.get();
+    Entry* const stack = stack_.get();
+    const int gx = goal.x();
+    const int gy = goal.y();
+    const std::uint32_t start_index = index_of(start.x(), start.y());
+    const std::uint32_t goal_index = index_of(gx, gy);
+
+    SearchOutcome outcome{AStarStatus::ReachedClosest, start_index, 0};
+    if (start_index == goal_index) {
+      outcome.status = AStarStatus::Reached;
+      return outcome;
+    }
+    const std::size_t budget = params_.max_expansions;
+    std::size_t heap_size = 0;
+    std::size_t stack_size = 0;
+    std::int64_t best_d2 = std::numeric_limits<std::int64_t>::max();
+    double best_g = 0.0;
+    std::uint32_t best = start_index;
+    std::size_t expansions = 0;
+
+    nodes[start_index] = Node{0.0, gen_tag, 0u};
+    stack[stack_size++] = Entry{static_cast<float>(heuristic<H>(start.x(), start.y(), gx, gy, hscale)), start_index};
+    float f_current = -std::numeric_limits<float>::infinity();
+
+    for (;;) {
+      Entry e;
+      // Entries whose f equals the current minimum wait on a LIFO stack instead of the heap: among
+      // equal f the newest (deepest, largest g) goes first, which cuts expansions on open maps,
+      // and those pushes and pops cost O(1).
+      if (stack_size > 0) {
+        e = stack[--stack_size];
+      } else if (heap_size > 0) {
+        e = heap_pop(heap_size);
+      } else {
+        break;
+      }
+      const std::uint32_t u = e.node;
+      Node& nu = nodes[u];
+      if (nu.tag & kClosed) continue;  // a stale duplicate: the cell was closed with a smaller f
+      if (budget != 0 && expansions == budget) {
+        outcome.status = AStarStatus::BudgetExhausted;
+        break;
+      }
+      nu.tag |= kClosed;
+      ++expansions;
+      f_current = e.f;
+      if (u == goal_index) {
+        outcome.status = AStarStatus::Reached;
+        best = u;
+        break;
+      }
+      const std::int32_t uy = static_cast<std::int32_t>(u / pitch_);
+      const std::int32_t ux = static_cast<std::int32_t>(u) - uy * pitch;
+      const std::int32_t x = ux - 1;
+      const std::int32_t y = uy - 1;
+      const double gu = nu.g;
+      {
+        const std::int64_t d2 =
+            static_cast<std::int64_t>(x - gx) * (x - gx) + static_cast<std::int64_t>(y - gy) * (y - gy);
+        if (d2 < best_d2 || (d2 == best_d2 && gu < best_g)) {
+          best_d2 = d2;
+          best_g = gu;
+          best = u;
+          if (goal_lethal && d2 <= stop_d2) break;
+        }
+      }
+      const double fu = static_cast<double>(factor[u]);
+      for (int k = 0; k < 8; ++k) {
+        const std::uint32_t v = static_cast<std::uint32_t>(static_cast<std::int32_t>(u) + offset[k]);
+        const float fv = factor[v];
+        if (!(fv < kLethalCost)) continue;
+        if constexpr (!kCornerCutting) {
+          if (k >= 4) {
+            if (!(factor[static_cast<std::int32_t>(u) + dx[k]] < kLethalCost) ||
+                !(factor[static_cast<std::int32_t>(u) + dy[k] * pitch] < kLethalCost)) {
+              continue;
+            }
+          }
+        }
+        Node& nv = nodes[v];
+        const double g_new = gu + step[k] * (fu + static_cast<double>(fv));
+        if ((nv.tag >> 4) == gen && ((nv.tag & kClosed) || !(g_new < nv.g))) continue;
+        nv.g = g_new;
+        nv.tag = gen_tag | static_cast<std::uint32_t>(k);
+        // f is summed in double and rounded once, so cells whose exact f ties (common with the
+        // octile heuristic) get the same float key and take the LIFO fast path below.
+        const Entry next{static_cast<float>(g_new + heuristic<H>(x + dx[k], y + dy[k], gx, gy, hscale)), v};
+        if (next.f <= f_current) {
+          stack[stack_size++] = next;
+        } else {
+          heap_push(heap_size, next);
+        }
+      }
+    }
+    outcome.end = best;
+    outcome.expansions = expansions;
+    return outcome;
+  }
+
+  Eigen::Vector2i cell_of_index(std::uint32_t index) const {
+    const std::uint32_t row = index / pitch_;
+    return {static_cast<int>(index - row * pitch_) - 1, static_cast<int>(row) - 1};
+  }
+
+  void extract_path(std::uint32_t end, const GridGeometry& geometry, AStarResult& out) {
+    const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
+    const std::int32_t offset[8] = {1, -1, pitch, -pitch, pitch + 1, pitch - 1, -pitch + 1, -pitch - 1};
+    const std::uint32_t start_index = index_of(out.start_cell.x(), out.start_cell.y());
+    out.end_cell = cell_of_index(end);
+    out.cost = end == start_index ? 0.0 : nodes_[end].g;
+    for (std::uint32_t p = end;;) {
+      out.cells.push_back(cell_of_index(p));
+      if (p == start_index) break;
+      p = static_cast<std::uint32_t>(static_cast<std::int32_t>(p) - offset[nodes_[p].tag & 7u]);
+    }
+    std::reverse(out.cells.begin(), out.cells.end());
+    for (const Eigen::Vector2i& c : out.cells) out.points.push_back(geometry.cell_center(c.x(), c.y()));
+    if (params_.shortcut) make_shortcut(geometry, out);
+  }
+
+  /// True when the segment between the centres of cells a and b crosses only free cells whose
+  /// factor is at most `max_factor`. Cells are visited as a supercover: a segment through a cell
+  /// corner checks both cells beside the corner, so it never squeezes between diagonal obstacles.
+  bool line_clear(const Eigen::Vector2i& a, const Eigen::Vector2i& b, float max_factor) const {
+    const int nx = std::abs(b.x() - a.x());
+    const int ny = std::abs(b.y() - a.y());
+    const int sx = b.x() > a.x() ? 1 : -1;
+    const int sy = b.y() > a.y() ? 1 : -1;
+    int x = a.x();
+    int y = a.y();
+    auto ok = [&](int cx, int cy) {
+      const float f = factor_[index_of(cx, cy)];
+      return f < kLethalCost && f <= max_factor;
+    };
+    for (int ix = 0, iy = 0; ix < nx || iy < ny;) {
+      const std::int64_t decision =
+          static_cast<std::int64_t>(1 + 2 * ix) * ny - static_cast<std::int64_t>(1 + 2 * iy) * nx;
+      if (decision == 0) {
+        if (!ok(x + sx, y) || !ok(x, y + sy)) return false;
+        x += sx;
+        y += sy;
+        ++ix;
+        ++iy;
+      } else if (decision < 0) {
+        x += sx;
+        ++ix;
+      } else {
+        y += sy;
+        ++iy;
+      }
+      if (!ok(x, y)) return false;
+    }
+    return true;
+  }
+
+  /// Greedy line-of-sight shortcut: from each kept cell jump to the farthest later path cell in
+  /// sight, never through a cell costlier than the costliest one of the stretch it replaces.
+  void make_shortcut(const GridGeometry& geometry, AStarResult& out) const {
+    const std::vector<Eigen::Vector2i>& cells = out.cells;
+    const std::size_t n = cells.size();
+    std::size_t anchor = 0;
+    out.shortcut.push_back(out.points[0]);
+    while (anchor + 1 < n) {
+      std::size_t reach = anchor + 1;
+      float max_factor = std::max(factor_[index_of(cells[anchor].x(), cells[anchor].y())],
+                                  factor_[index_of(cells[reach].x(), cells[reach].y())]);
+      for (std::size_t j = anchor + 2; j < n; ++j) {
+        const float candidate = std::max(max_factor, factor_[index_of(cells[j].x(), cells[j].y())]);
+        if (!line_clear(cells[anchor], cells[j], candidate)) break;
+        max_factor = candidate;
+        reach = j;
+      }
+      out.shortcut.push_back(geometry.cell_center(cells[reach].x(), cells[reach].y()));
+      anchor = reach;
+    }
+  }
+
+  AStarGridParams params_;
+  int width_ = -1;
+  int height_ = -1;
+  std::uint32_t pitch_ = 0;
+  std::uint32_t generation_ = 0;
+  std::size_t queue_capacity_ = 0;
+  std::unique_ptr<Node[]> nodes_;
+  std::unique_ptr<float[]> factor_;
+  std::unique_ptr<Entry[]> heap_;
+  std::unique_ptr<Entry[]> stack_;
+};
+
+}  // namespace offroad

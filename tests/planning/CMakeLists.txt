@@ -1,0 +1,6 @@
+# offroad_test_planning: one source per planner; later planners append theirs to this list.
+set(OFFROAD_PLANNING_TESTS
+  test_astar_movingai.cpp
+  test_astar_reference.cpp
+  test_astar_edge_cases.cpp)
+offroad_add_test(planning ${OFFROAD_PLANNING_TESTS})

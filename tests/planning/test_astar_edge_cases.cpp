@@ -1,0 +1,409 @@
+// AStarGrid edge cases: goal outside the map, lethal and unreachable goals, start in a lethal cell,
+// start = goal, 1x1 maps, the expansion budget, world points, the shortcut, parameters, and the
+// no-allocation guarantee.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include "astar_reference.hpp"
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_view.hpp"
+#include "offroad/planning/astar_grid.hpp"
+#include "offroad_test_data.hpp"
+
+// Counts heap allocations in this test program (the no-allocation test reads the difference).
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using offroad::AStarStatus;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+/// A w x h grid with zero cost, unit cells, plus the matching reference grid.
+struct World {
+  offroad::GridArray<float> costs;
+  offroad::GridGeometry geometry;
+  World(int w, int h, double resolution_m = 1.0) : costs(h, w) {
+    costs.setZero();
+    geometry.width = w;
+    geometry.height = h;
+    geometry.resolution_m = resolution_m;
+  }
+  offroad::CostView view() const { return offroad::CostView(costs, geometry); }
+  void block(int x, int y) { costs(y, x) = kInf; }
+  offroad::test::RefGrid reference() const {
+    offroad::test::RefGrid ref;
+    ref.width = geometry.width;
+    ref.height = geometry.height;
+    ref.resolution_m = geometry.resolution_m;
+    for (int y = 0; y < geometry.height; ++y) {
+      for (int x = 0; x < geometry.width; ++x) ref.cost.push_back(static_cast<double>(costs(y, x)));
+    }
+    return ref;
+  }
+};
+
+/// Brute force: the reachable cell (from s) closest to `target` and the path cost to it.
+std::pair<double, double> closest_reachable(const offroad::test::RefGrid& ref, const Eigen::Vector2i& s,
+                                            const Eigen::Vector2i& target) {
+  const auto dist = ref.dijkstra(s.x(), s.y());
+  double best_d2 = 1e300;
+  double best_cost = 0.0;
+  for (int y = 0; y < ref.height; ++y) {
+    for (int x = 0; x < ref.width; ++x) {
+      const double c = dist[static_cast<std::size_t>(y * ref.width + x)];
+      if (!(c < offroad::test::RefGrid::kInf)) continue;
+      const double d2 = std::pow(x - target.x(), 2) + std::pow(y - target.y(), 2);
+      if (d2 < best_d2 || (d2 == best_d2 && c < best_cost)) {
+        best_d2 = d2;
+        best_cost = c;
+      }
+    }
+  }
+  return {best_d2, best_cost};
+}
+
+double d2(const Eigen::Vector2i& a, const Eigen::Vector2i& b) { return (a - b).cast<double>().squaredNorm(); }
+
+TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
+  World world(20, 10, 0.5);
+  world.geometry.origin_gx = 4;
+  world.geometry.origin_gy = -6;
+  for (int y = 0; y < 8; ++y) world.block(10, y);
+  const auto ref = world.reference();
+  offroad::AStarGrid astar;
+  // Far to the right and above: the closest map cell is the top-right corner (19, 9).
+  const auto r = astar.plan(world.view(), {2, 2}, {500, 40});
+  ASSERT_EQ(r.status, AStarStatus::Reached);
+  EXPECT_TRUE(r.goal_projected);
+  EXPECT_EQ(r.goal_cell, Eigen::Vector2i(19, 9));
+  EXPECT_EQ(r.end_cell, Eigen::Vector2i(19, 9));
+  const double expected = ref.dijkstra(2, 2)[9 * 20 + 19];
+  EXPECT_NEAR(r.cost, expected, 1e-6 * expected);
+  EXPECT_NEAR(ref.check_path(r.cells, {2, 2}, {19, 9}), r.cost, 1e-6 * expected);
+  // The same through world points: the goal 100 m to the left projects onto column 0.
+  const Eigen::Vector2d start_xy = world.geometry.cell_center(15, 3);
+  const auto w = astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-100.0, start_xy.y()));
+  ASSERT_EQ(w.status, AStarStatus::Reached);
+  EXPECT_TRUE(w.goal_projected);
+  EXPECT_EQ(w.start_cell, Eigen::Vector2i(15, 3));
+  EXPECT_EQ(w.goal_cell, Eigen::Vector2i(0, 3));
+  EXPECT_EQ(w.points.front(), start_xy);
+  EXPECT_EQ(w.points.back(), world.geometry.cell_center(0, 3));
+  // Inside the map nothing is projected.
+  const auto inside = astar.plan(world.view(), {2, 2}, {3, 3});
+  EXPECT_FALSE(inside.goal_projected);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(NAN, 0.0)).status, AStarStatus::InvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status, AStarStatus::InvalidStart);
+}
+
+TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
+  const std::uint64_t seed = 5;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  for (int trial = 0; trial < 30; ++trial) {
+    World world(25, 25);
+    for (int i = 0; i < 120; ++i) world.block(static_cast<int>(rng() % 25), static_cast<int>(rng() % 25));
+    // A solid lethal blob around the goal.
+    const Eigen::Vector2i goal(static_cast<int>(rng() % 25), static_cast<int>(rng() % 25));
+    for (int y = goal.y() - 2; y <= goal.y() + 2; ++y) {
+      for (int x = goal.x() - 2; x <= goal.x() + 2; ++x) {
+        if (x >= 0 && y >= 0 && x < 25 && y < 25) world.block(x, y);
+      }
+    }
+    Eigen::Vector2i start(0, 0);
+    world.costs(0, 0) = 0.0f;
+    if (goal.x() <= 2 && goal.y() <= 2) continue;
+    const auto ref = world.reference();
+    const auto [best_d2, best_cost] = closest_reachable(ref, start, goal);
+    for (auto h :
+         {offroad::AStarHeuristic::Euclidean, offroad::AStarHeuristic::Octile, offroad::AStarHeuristic::Zero}) {
+      offroad::AStarGridParams params;
+      params.heuristic = h;
+      offroad::AStarGrid astar(params);
+      const auto r = astar.plan(world.view(), start, goal);
+      ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "trial " << trial;
+      EXPECT_EQ(d2(r.end_cell, goal), best_d2) << "trial " << trial;
+      EXPECT_NEAR(r.cost, best_cost, 1e-9 * std::max(1.0, best_cost)) << "trial " << trial;
+      EXPECT_NEAR(ref.check_path(r.cells, start, r.end_cell), r.cost, 1e-9 * std::max(1.0, r.cost));
+      params.fallback_to_closest = false;
+      astar.set_params(params);
+      EXPECT_EQ(astar.plan(world.view(), start, goal).status, AStarStatus::NoPath);
+    }
+  }
+}
+
+TEST(AStarGridEdgeCases, UnreachableGoalFallsBackToTheClosestReachableCell) {
+  // The goal sits in a free pocket walled off from the start; the closest reachable cell is outside the wall.
+  World world(30, 20);
+  for (int x = 18; x <= 26; ++x) {
+    world.block(x, 5);
+    world.block(x, 13);
+  }
+  for (int y = 5; y <= 13; ++y) {
+    world.block(18, y);
+    world.block(26, y);
+  }
+  const Eigen::Vector2i goal(22, 9);
+  const auto ref = world.reference();
+  const auto [best_d2, best_cost] = closest_reachable(ref, {1, 1}, goal);
+  EXPECT_EQ(best_d2, 25.0);  // (17, 9) or (22, 4) etc.: five cells away
+  offroad::AStarGrid astar;
+  const auto r = astar.plan(world.view(), {1, 1}, goal);
+  ASSERT_EQ(r.status, AStarStatus::ReachedClosest);
+  EXPECT_EQ(d2(r.end_cell, goal), best_d2);
+  EXPECT_NEAR(r.cost, best_cost, 1e-9 * best_cost);
+  // Every free cell outside the box was expanded: that is what proves nothing closer exists.
+  EXPECT_EQ(r.expansions, static_cast<std::size_t>(30 * 20 - 4 * 8 - 7 * 7));
+  // From inside the pocket the goal is reachable.
+  EXPECT_EQ(astar.plan(world.view(), {20, 7}, goal).status, AStarStatus::Reached);
+}
+
+TEST(AStarGridEdgeCases, StartInLethalEscapesToTheNearestFreeCell) {
+  World world(15, 15, 0.2);
+  // A lethal disc of radius 3 cells around (7, 7), e.g. freshly grown inflation.
+  for (int y = 0; y < 15; ++y) {
+    for (int x = 0; x < 15; ++x) {
+      if ((x - 7) * (x - 7) + (y - 7) * (y - 7) <= 9) world.block(x, y);
+    }
+  }
+  const auto ref = world.reference();
+  offroad::AStarGrid astar;
+  const Eigen::Vector2i start(7, 8);
+  const auto r = astar.plan(world.view(), start, {14, 14});
+  ASSERT_EQ(r.status, AStarStatus::Reached);
+  EXPECT_TRUE(r.start_escaped);
+  // Brute force: nearest free cell to (7, 8).
+  double nearest = 1e300;
+  for (int y = 0; y < 15; ++y) {
+    for (int x = 0; x < 15; ++x) {
+      if (ref.free(x, y)) nearest = std::min(nearest, d2({x, y}, start));
+    }
+  }
+  EXPECT_EQ(d2(r.start_cell, start), nearest);
+  EXPECT_EQ(r.cells.front(), r.start_cell);
+  const double expected = ref.dijkstra(r.start_cell.x(), r.start_cell.y())[14 * 15 + 14];
+  EXPECT_NEAR(r.cost, expected, 1e-6 * expected);
+
+  // The escape radius is in metres: sqrt(nearest) cells * 0.2 m. Just below it the start is invalid.
+  offroad::AStarGridParams params;
+  params.max_start_escape_m = 0.2 * std::sqrt(nearest) - 1e-3;
+  astar.set_params(params);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::InvalidStart);
+  params.max_start_escape_m = 0.2 * std::sqrt(nearest) + 1e-3;
+  astar.set_params(params);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::Reached);
+  params.max_start_escape_m = 0.0;
+  astar.set_params(params);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::InvalidStart);
+  // A start outside the map is invalid, never projected.
+  EXPECT_EQ(astar.plan(world.view(), {-1, 3}, {14, 14}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(world.view(), {3, 15}, {14, 14}).status, AStarStatus::InvalidStart);
+}
+
+TEST(AStarGridEdgeCases, StartEqualsGoalAndOneByOneMaps) {
+  World world(6, 4);
+  offroad::AStarGrid astar;
+  const auto same = astar.plan(world.view(), {3, 2}, {3, 2});
+  ASSERT_EQ(same.status, AStarStatus::Reached);
+  EXPECT_EQ(same.cost, 0.0);
+  ASSERT_EQ(same.cells.size(), 1u);
+  EXPECT_EQ(same.cells[0], Eigen::Vector2i(3, 2));
+  EXPECT_EQ(same.points.size(), 1u);
+
+  World one(1, 1, 0.25);
+  const auto a = astar.plan(one.view(), {0, 0}, {0, 0});
+  ASSERT_EQ(a.status, AStarStatus::Reached);
+  EXPECT_EQ(a.cost, 0.0);
+  EXPECT_EQ(a.points.at(0), Eigen::Vector2d(0.125, 0.125));
+  const auto b = astar.plan(one.view(), {0, 0}, {10, -3});  // projected onto the only cell
+  EXPECT_EQ(b.status, AStarStatus::Reached);
+  EXPECT_TRUE(b.goal_projected);
+  one.block(0, 0);
+  EXPECT_EQ(astar.plan(one.view(), {0, 0}, {0, 0}).status, AStarStatus::InvalidStart);
+  World empty(0, 0);
+  EXPECT_EQ(astar.plan(empty.view(), {0, 0}, {0, 0}).status, AStarStatus::InvalidStart);
+}
+
+TEST(AStarGridEdgeCases, ExpansionBudgetReturnsTheBestPartialPath) {
+  World world(100, 100);
+  for (int y = 0; y < 90; ++y) world.block(50, y);
+  const auto ref = world.reference();
+  offroad::AStarGridParams params;
+  params.heuristic = offroad::AStarHeuristic::Octile;
+  offroad::AStarGrid astar(params);
+  const auto full = astar.plan(world.view(), {10, 10}, {90, 10});
+  ASSERT_EQ(full.status, AStarStatus::Reached);
+  params.max_expansions = full.expansions / 4;
+  astar.set_params(params);
+  const auto partial = astar.plan(world.view(), {10, 10}, {90, 10});
+  ASSERT_EQ(partial.status, AStarStatus::BudgetExhausted);
+  EXPECT_EQ(partial.expansions, params.max_expansions);
+  EXPECT_TRUE(partial.has_path());
+  EXPECT_LT(d2(partial.end_cell, {90, 10}), d2({10, 10}, {90, 10}));
+  // The partial path is optimal to where it ends.
+  const double expected =
+      ref.dijkstra(10, 10)[static_cast<std::size_t>(partial.end_cell.y() * 100 + partial.end_cell.x())];
+  EXPECT_NEAR(partial.cost, expected, 1e-9 * expected);
+  EXPECT_NEAR(ref.check_path(partial.cells, {10, 10}, partial.end_cell), partial.cost, 1e-9 * expected);
+  params.max_expansions = full.expansions;
+  astar.set_params(params);
+  EXPECT_EQ(astar.plan(world.view(), {10, 10}, {90, 10}).status, AStarStatus::Reached);
+}
+
+TEST(AStarGridEdgeCases, ShortcutKeepsEndsAndStaysInSight) {
+  World world(60, 40);
+  for (int y = 0; y < 30; ++y) world.block(20, y);
+  for (int y = 10; y < 40; ++y) world.block(40, y);
+  for (int x = 0; x < 60; ++x) world.costs(35, x) = 5.0f;  // a costly band the shortcut must not cross into
+  offroad::AStarGridParams params;
+  params.shortcut = true;
+  offroad::AStarGrid astar(params);
+  const auto r = astar.plan(world.view(), {2, 2}, {58, 38});
+  ASSERT_EQ(r.status, AStarStatus::Reached);
+  ASSERT_GE(r.shortcut.size(), 2u);
+  EXPECT_LT(r.shortcut.size(), r.points.size());
+  EXPECT_EQ(r.shortcut.front(), r.points.front());
+  EXPECT_EQ(r.shortcut.back(), r.points.back());
+  // Each shortcut segment, sampled densely, stays in free cells; the polyline is no longer than the path.
+  double path_len = 0.0;
+  double shortcut_len = 0.0;
+  for (std::size_t i = 1; i < r.points.size(); ++i) path_len += (r.points[i] - r.points[i - 1]).norm();
+  for (std::size_t i = 1; i < r.shortcut.size(); ++i) {
+    const Eigen::Vector2d a = r.shortcut[i - 1];
+    const Eigen::Vector2d b = r.shortcut[i];
+    shortcut_len += (b - a).norm();
+    for (int k = 0; k <= 1000; ++k) {
+      const Eigen::Vector2d p = a + (b - a) * (k / 1000.0);
+      const Eigen::Vector2i c = world.geometry.cell_of(p.x(), p.y());
+      ASSERT_TRUE(world.geometry.contains(c.x(), c.y()));
+      EXPECT_FALSE(offroad::is_lethal(world.costs(c.y(), c.x()))) << "segment " << i << " crosses a lethal cell";
+    }
+  }
+  EXPECT_LE(shortcut_len, path_len + 1e-9);
+  // Without the option the shortcut stays empty.
+  params.shortcut = false;
+  astar.set_params(params);
+  EXPECT_TRUE(astar.plan(world.view(), {2, 2}, {58, 38}).shortcut.empty());
+}
+
+TEST(AStarGridEdgeCases, ShortcutNeverSqueezesBetweenDiagonalObstacles) {
+  World world(3, 3);
+  world.block(1, 0);
+  world.block(0, 1);
+  world.block(2, 1);
+  world.block(1, 2);
+  world.costs(1, 1) = 0.0f;
+  // Only the straight line through the corner would connect (0,0) with (2,2): nothing is reachable.
+  offroad::AStarGridParams params;
+  params.shortcut = true;
+  params.fallback_to_closest = false;
+  offroad::AStarGrid astar(params);
+  EXPECT_EQ(astar.plan(world.view(), {0, 0}, {2, 2}).status, AStarStatus::NoPath);
+  // With corner cutting the path exists and its shortcut is the one straight segment.
+  params.corner_cutting = offroad::CornerCutting::Allowed;
+  astar.set_params(params);
+  const auto r = astar.plan(world.view(), {0, 0}, {2, 2});
+  ASSERT_EQ(r.status, AStarStatus::Reached);
+  EXPECT_NEAR(r.cost, 2.0 * std::sqrt(2.0), 1e-12);
+  // The supercover checks the cells beside each corner, which are lethal: the shortcut keeps every cell.
+  EXPECT_EQ(r.shortcut.size(), 3u);
+}
+
+TEST(AStarGridEdgeCases, RepeatedSearchesAllocateNothing) {
+  World world(128, 128, 0.2);
+  std::mt19937_64 rng(3);
+  for (int i = 0; i < 2000; ++i) world.block(static_cast<int>(rng() % 128), static_cast<int>(rng() % 128));
+  world.costs(4, 4) = 0.0f;
+  offroad::AStarGridParams params;
+  params.shortcut = true;
+  offroad::AStarGrid astar(params);
+  offroad::AStarResult result;
+  astar.plan(world.view(), {4, 4}, {120, 120}, result);  // first search: allocates the state
+  ASSERT_TRUE(result.has_path());
+  const long before = g_allocations.load();
+  for (int i = 0; i < 10; ++i) {
+    astar.plan(world.view(), {4, 4}, {120, 120}, result);
+    astar.plan(world.view(), {4, 4}, {60, 70}, result);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  ASSERT_TRUE(result.has_path());
+}
+
+TEST(AStarGridEdgeCases, ManyGenerationsStayCorrect) {
+  // Stamps instead of clearing: a thousand searches on one grid still match the reference.
+  World world(16, 16);
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 60; ++i) world.block(static_cast<int>(rng() % 16), static_cast<int>(rng() % 16));
+  world.costs(0, 0) = 0.0f;
+  const auto ref = world.reference();
+  const auto dist = ref.dijkstra(0, 0);
+  offroad::AStarGrid astar;
+  offroad::AStarResult result;
+  for (int i = 0; i < 1000; ++i) {
+    const int x = i % 16;
+    const int y = (i / 16) % 16;
+    if (!ref.free(x, y)) continue;
+    astar.plan(world.view(), {0, 0}, {x, y}, result);
+    const double expected = dist[static_cast<std::size_t>(y * 16 + x)];
+    if (expected < offroad::test::RefGrid::kInf) {
+      ASSERT_EQ(result.status, AStarStatus::Reached);
+      ASSERT_NEAR(result.cost, expected, 1e-9 * std::max(1.0, expected));
+    } else {
+      ASSERT_EQ(result.status, AStarStatus::ReachedClosest);
+    }
+  }
+}
+
+TEST(AStarGridParams, ValidateNamesTheField) {
+  auto field_of = [](offroad::AStarGridParams p) {
+    try {
+      offroad::AStarGrid astar(p);
+    } catch (const offroad::InvalidParameter& e) {
+      return e.parameter();
+    }
+    return std::string();
+  };
+  offroad::AStarGridParams p;
+  EXPECT_EQ(field_of(p), "");
+  p.distance_weight = 0.0;
+  EXPECT_EQ(field_of(p), "distance_weight");
+  p = {};
+  p.cost_weight = -1.0;
+  EXPECT_EQ(field_of(p), "cost_weight");
+  p = {};
+  p.min_cell_cost = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(field_of(p), "min_cell_cost");
+  p = {};
+  p.max_start_escape_m = -0.1;
+  EXPECT_EQ(field_of(p), "max_start_escape_m");
+  offroad::AStarGrid astar;
+  p = {};
+  p.distance_weight = -1.0;
+  EXPECT_THROW(astar.set_params(p), offroad::InvalidParameter);
+  EXPECT_EQ(astar.params().distance_weight, 1.0);
+  EXPECT_STREQ(offroad::to_string(AStarStatus::ReachedClosest), "ReachedClosest");
+}
+
+}  // namespace
