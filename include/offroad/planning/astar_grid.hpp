@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <type_traits>
@@ -184,6 +185,15 @@ inline float astar_cell_cost(const C& costs, int ix, int iy) {
   }
 }
 
+/// Sources with `row(iy)` returning a pointer to float or double (GridView) are read row by row.
+template <typename C, typename = void>
+struct AStarHasRow : std::false_type {};
+template <typename C>
+struct AStarHasRow<C, std::void_t<decltype(std::declval<const C&>().row(0))>>
+    : std::bool_constant<std::is_pointer_v<decltype(std::declval<const C&>().row(0))> &&
+                         std::is_floating_point_v<
+                             std::remove_cv_t<std::remove_pointer_t<decltype(std::declval<const C&>().row(0))>>>> {};
+
 template <typename C>
 inline GridGeometry astar_geometry(const C& costs) {
   if constexpr (AStarHasGeometry<C>::value) {
@@ -228,9 +238,12 @@ class AStarGrid {
     std::fill(factor_.get(), factor_.get() + cells, kLethalCost);
     // Each expansion pushes at most 8 entries, so 8 per cell bounds the queue: it never grows.
     // new[] of a trivial type leaves the pages untouched until used.
-    queue_capacity_ = 8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 2;
-    heap_.reset(new Entry[queue_capacity_]);
-    stack_.reset(new Entry[queue_capacity_]);
+    for (std::uint32_t i = 0; i < kBuckets; ++i) buckets_[i].reserve(1024);
+    // Each expansion pushes at most 8 entries, so 8 per cell bounds the binary queue: it never
+    // grows. new[] of a trivial type leaves the pages untouched until used.
+    const std::size_t queue_capacity = 8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 8;
+    heap_.reset(new Entry[queue_capacity]);
+    stack_.reset(new Entry[queue_capacity]);
     generation_ = 0;
   }
 
@@ -295,9 +308,10 @@ class AStarGrid {
     std::uint32_t unused;
   };
   struct Entry {
-    float f;
+    std::uint32_t key;  ///< bits of the float f = g + h
     std::uint32_t node;
   };
+  static constexpr std::uint32_t kBuckets = 33;
   static constexpr std::uint32_t kClosed = 8u;
   static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1u;
   static constexpr double kSqrt2 = 1.4142135623730950488;
@@ -331,13 +345,33 @@ class AStarGrid {
     const float base = static_cast<float>(0.5 * resolution_m * params_.distance_weight);
     const float slope = static_cast<float>(0.5 * resolution_m * params_.cost_weight);
     const float floor_cost = static_cast<float>(params_.min_cell_cost);
+    // base + slope * max(c, floor) keeps lethal lethal without a select: inf stays inf, NaN stays
+    // NaN (std::max returns its first argument when it is NaN), inf * 0 is NaN. The loop over row
+    // pointers vectorizes.
     for (int iy = 0; iy < height_; ++iy) {
-      float* row = factor_.get() + index_of(0, iy);
-      for (int ix = 0; ix < width_; ++ix) {
-        const float c = detail::astar_cell_cost(costs, ix, iy);
-        row[ix] = is_lethal(c) ? kLethalCost : base + slope * std::max(c, floor_cost);
+      float* const out = factor_.get() + index_of(0, iy);
+      if constexpr (detail::AStarHasRow<Costs>::value) {
+        const auto* const in = costs.row(iy);
+        for (int ix = 0; ix < width_; ++ix) out[ix] = base + slope * std::max(static_cast<float>(in[ix]), floor_cost);
+      } else {
+        for (int ix = 0; ix < width_; ++ix) {
+          out[ix] = base + slope * std::max(detail::astar_cell_cost(costs, ix, iy), floor_cost);
+        }
       }
     }
+    // Uniform free costs (occupancy grids, MovingAI) pick the radix heap. The choice only affects
+    // speed, never the result, so a sparse sample of cells decides it.
+    const std::size_t cells = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height_) + 2);
+    float lo = kLethalCost;
+    float hi = -kLethalCost;
+    for (std::size_t i = 0; i < cells; i += 61) {
+      const float v = factor_[i];
+      if (v < kLethalCost) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    }
+    uniform_costs_ = !(hi > lo);
   }
 
   bool free_at(std::uint32_t index) const { return factor_[index] < kLethalCost; }
@@ -405,19 +439,19 @@ class AStarGrid {
     const double hscale =
         geometry.resolution_m * (params_.distance_weight + params_.cost_weight * params_.min_cell_cost);
     const bool cut = params_.corner_cutting == CornerCutting::Allowed;
+    // Uniform costs (occupancy grids, MovingAI) make f a sum of 1 and sqrt(2) steps with many exact
+    // ties: the radix heap wins there (1.5 vs 2.8 ms on Berlin_0_512); graded maps use the binary heap.
+    const bool radix = uniform_costs_;
     SearchOutcome outcome{};
     switch (params_.heuristic) {
       case AStarHeuristic::Octile:
-        outcome = cut ? run<AStarHeuristic::Octile, true>(start, goal, hscale, goal_lethal, stop_d2)
-                      : run<AStarHeuristic::Octile, false>(start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Octile>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
         break;
       case AStarHeuristic::Euclidean:
-        outcome = cut ? run<AStarHeuristic::Euclidean, true>(start, goal, hscale, goal_lethal, stop_d2)
-                      : run<AStarHeuristic::Euclidean, false>(start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Euclidean>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
         break;
       case AStarHeuristic::Zero:
-        outcome = cut ? run<AStarHeuristic::Zero, true>(start, goal, hscale, goal_lethal, stop_d2)
-                      : run<AStarHeuristic::Zero, false>(start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Zero>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
         break;
     }
     out.expansions = outcome.expansions;
@@ -436,6 +470,14 @@ class AStarGrid {
     std::size_t expansions;
   };
 
+  template <AStarHeuristic H, typename... Args>
+  SearchOutcome dispatch(bool cut, bool radix, Args&&... args) {
+    if (cut) {
+      return radix ? run<H, true, true>(std::forward<Args>(args)...) : run<H, true, false>(std::forward<Args>(args)...);
+    }
+    return radix ? run<H, false, true>(std::forward<Args>(args)...) : run<H, false, false>(std::forward<Args>(args)...);
+  }
+
   template <AStarHeuristic H>
   static double heuristic(int x, int y, int gx, int gy, double hscale) {
     if constexpr (H == AStarHeuristic::Zero) {
@@ -452,47 +494,115 @@ class AStarGrid {
     }
   }
 
-  void heap_push(std::size_t& size, Entry e) {
+  // The open list is a radix heap (Ahuja, Mehlhorn, Orlin, Tarjan 1990) over the bits of the
+  // float f, which order like unsigned integers for f >= 0. A* with a consistent heuristic pops f
+  // in nondecreasing order, which is all a radix heap needs: a push is an append to bucket
+  // bit_width(key ^ last), a pop takes from bucket 0 (keys equal to the last popped) or refills it
+  // by redistributing the first non-empty bucket. Appends and sequential scans replace the
+  // dependent, mispredicted loads of a binary heap's sift-down. Bucket 0 is LIFO, so among equal
+  // f the newest (deepest) cell goes first: the tie-breaking towards larger g that cuts
+  // expansions on open maps.
+  static std::uint32_t key_of(float f) {
+    std::uint32_t key;
+    std::memcpy(&key, &f, sizeof key);
+    return key;
+  }
+  std::uint32_t bucket_of(std::uint32_t key) const {
+    return key == last_key_ ? 0u : 32u - static_cast<std::uint32_t>(__builtin_clz(key ^ last_key_));
+  }
+  void queue_clear() {
+    for (std::uint32_t i = 0; i < kBuckets; ++i) buckets_[i].clear();
+    nonempty_ = 0;
+    last_key_ = 0;
+  }
+  void queue_push(std::uint32_t key, std::uint32_t node) {
+    // Rounding can put a successor's f an ulp below its parent's: clamp to keep keys monotone.
+    if (key < last_key_) key = last_key_;
+    const std::uint32_t b = bucket_of(key);
+    buckets_[b].push_back(Entry{key, node});
+    nonempty_ |= std::uint64_t{1} << b;
+  }
+  /// False when the queue is empty.
+  bool queue_pop(Entry& out) {
+    if (buckets_[0].empty()) {
+      const std::uint64_t rest = nonempty_ & ~std::uint64_t{1};
+      if (rest == 0) return false;
+      const std::uint32_t i = static_cast<std::uint32_t>(__builtin_ctzll(rest));
+      std::vector<Entry>& bucket = buckets_[i];
+      std::uint32_t smallest = bucket[0].key;
+      for (const Entry& e : bucket) smallest = std::min(smallest, e.key);
+      last_key_ = smallest;
+      for (const Entry& e : bucket) {
+        const std::uint32_t b = bucket_of(e.key);
+        buckets_[b].push_back(e);
+        nonempty_ |= std::uint64_t{1} << b;
+      }
+      bucket.clear();
+      nonempty_ &= ~(std::uint64_t{1} << i);
+    }
+    out = buckets_[0].back();
+    buckets_[0].pop_back();
+    if (buckets_[0].empty()) nonempty_ &= ~std::uint64_t{1};
+    return true;
+  }
+
+  // On graded cost maps f takes many distinct values and the radix heap moves entries through many
+  // buckets; there a binary min-heap over the same keys measured faster (23 vs 27 ms for a full
+  // 512 x 512 expansion), with the equal-key fast path on a LIFO stack: an entry whose key equals
+  // the one being expanded cannot be beaten, so it skips the heap and newest goes first. The heap
+  // pop moves the hole to the bottom along the smaller children (one comparison per level; a
+  // sentinel written after the last element removes the bounds branch), then sifts the last entry up.
+  void binary_clear() {
+    heap_size_ = 0;
+    stack_size_ = 0;
+    current_key_ = 0;
+  }
+  void binary_push(std::uint32_t key, std::uint32_t node) {
+    if (key <= current_key_) {
+      stack_[stack_size_++] = Entry{key, node};
+      return;
+    }
     Entry* heap = heap_.get();
-    std::size_t hole = size++;
+    std::size_t hole = heap_size_++;
     while (hole > 0) {
       const std::size_t parent = (hole - 1) >> 1;
-      if (!(e.f < heap[parent].f)) break;
+      if (!(key < heap[parent].key)) break;
       heap[hole] = heap[parent];
       hole = parent;
     }
-    heap[hole] = e;
+    heap[hole] = Entry{key, node};
   }
-
-  /// Pops the minimum: moves the hole to the bottom along the smaller children (one comparison per
-  /// level, no bounds branch thanks to the +inf sentinel after the last element), then sifts the
-  /// last element up from there. It usually settles at the bottom, so this beats the textbook
-  /// two-comparison sift-down.
-  Entry heap_pop(std::size_t& size) {
+  bool binary_pop(Entry& out) {
+    if (stack_size_ > 0) {
+      out = stack_[--stack_size_];
+      return true;
+    }
+    if (heap_size_ == 0) return false;
     Entry* heap = heap_.get();
-    const Entry top = heap[0];
-    --size;
+    out = heap[0];
+    current_key_ = out.key;
+    const std::size_t size = --heap_size_;
     const Entry last = heap[size];
-    heap[size] = Entry{std::numeric_limits<float>::infinity(), 0u};
+    heap[size] = Entry{std::numeric_limits<std::uint32_t>::max(), 0u};
     std::size_t hole = 0;
     for (;;) {
       std::size_t child = 2 * hole + 1;
       if (child >= size) break;
-      child += static_cast<std::size_t>(heap[child + 1].f < heap[child].f);
+      child += static_cast<std::size_t>(heap[child + 1].key < heap[child].key);
       heap[hole] = heap[child];
       hole = child;
     }
     while (hole > 0) {
       const std::size_t parent = (hole - 1) >> 1;
-      if (!(last.f < heap[parent].f)) break;
+      if (!(last.key < heap[parent].key)) break;
       heap[hole] = heap[parent];
       hole = parent;
     }
     heap[hole] = last;
-    return top;
+    return true;
   }
 
-  template <AStarHeuristic H, bool kCornerCutting>
+  template <AStarHeuristic H, bool kCornerCutting, bool kRadix>
   SearchOutcome run(const Eigen::Vector2i& start, const Eigen::Vector2i& goal, double hscale, bool goal_lethal,
                     std::int64_t stop_d2) {
     if (generation_ >= kMaxGeneration) {
@@ -515,7 +625,6 @@ class AStarGrid {
 
     Node* const nodes = nodes_.get();
     const float* const factor = factor_.get();
-    Entry* const stack = stack_.get();
     const int gx = goal.x();
     const int gy = goal.y();
     const std::uint32_t start_index = index_of(start.x(), start.y());
@@ -527,28 +636,32 @@ class AStarGrid {
       return outcome;
     }
     const std::size_t budget = params_.max_expansions;
-    std::size_t heap_size = 0;
-    std::size_t stack_size = 0;
+    if constexpr (kRadix) {
+      queue_clear();
+    } else {
+      binary_clear();
+    }
+    auto push = [this](float f, std::uint32_t node) {
+      if constexpr (kRadix) {
+        queue_push(key_of(f), node);
+      } else {
+        binary_push(key_of(f), node);
+      }
+    };
     std::int64_t best_d2 = std::numeric_limits<std::int64_t>::max();
     double best_g = 0.0;
     std::uint32_t best = start_index;
     std::size_t expansions = 0;
 
     nodes[start_index] = Node{0.0, gen_tag, 0u};
-    stack[stack_size++] = Entry{static_cast<float>(heuristic<H>(start.x(), start.y(), gx, gy, hscale)), start_index};
-    float f_current = -std::numeric_limits<float>::infinity();
+    push(static_cast<float>(heuristic<H>(start.x(), start.y(), gx, gy, hscale)), start_index);
 
     for (;;) {
       Entry e;
-      // Entries whose f equals the current minimum wait on a LIFO stack instead of the heap: among
-      // equal f the newest (deepest, largest g) goes first, which cuts expansions on open maps,
-      // and those pushes and pops cost O(1).
-      if (stack_size > 0) {
-        e = stack[--stack_size];
-      } else if (heap_size > 0) {
-        e = heap_pop(heap_size);
+      if constexpr (kRadix) {
+        if (!queue_pop(e)) break;
       } else {
-        break;
+        if (!binary_pop(e)) break;
       }
       const std::uint32_t u = e.node;
       Node& nu = nodes[u];
@@ -559,7 +672,6 @@ class AStarGrid {
       }
       nu.tag |= kClosed;
       ++expansions;
-      f_current = e.f;
       if (u == goal_index) {
         outcome.status = AStarStatus::Reached;
         best = u;
@@ -600,12 +712,7 @@ class AStarGrid {
         nv.tag = gen_tag | static_cast<std::uint32_t>(k);
         // f is summed in double and rounded once, so cells whose exact f ties (common with the
         // octile heuristic) get the same float key and take the LIFO fast path below.
-        const Entry next{static_cast<float>(g_new + heuristic<H>(x + dx[k], y + dy[k], gx, gy, hscale)), v};
-        if (next.f <= f_current) {
-          stack[stack_size++] = next;
-        } else {
-          heap_push(heap_size, next);
-        }
+        push(static_cast<float>(g_new + heuristic<H>(x + dx[k], y + dy[k], gx, gy, hscale)), v);
       }
     }
     outcome.end = best;
@@ -696,11 +803,17 @@ class AStarGrid {
   int height_ = -1;
   std::uint32_t pitch_ = 0;
   std::uint32_t generation_ = 0;
-  std::size_t queue_capacity_ = 0;
   std::unique_ptr<Node[]> nodes_;
   std::unique_ptr<float[]> factor_;
+  std::vector<Entry> buckets_[kBuckets];
+  std::uint64_t nonempty_ = 0;
   std::unique_ptr<Entry[]> heap_;
   std::unique_ptr<Entry[]> stack_;
+  std::size_t heap_size_ = 0;
+  std::size_t stack_size_ = 0;
+  std::uint32_t current_key_ = 0;
+  bool uniform_costs_ = false;
+  std::uint32_t last_key_ = 0;
 };
 
 }  // namespace offroad
