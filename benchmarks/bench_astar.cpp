@@ -260,8 +260,8 @@ struct GradedCostMap {
 };
 
 void run_costmap(benchmark::State& state, const offroad::CostView& view, const Eigen::Vector2i& start,
-                 const Eigen::Vector2i& goal) {
-  offroad::AStarGrid astar;  // the paper's settings: Euclidean heuristic
+                 const Eigen::Vector2i& goal, const offroad::AStarGridParams& params) {
+  offroad::AStarGrid astar(params);
   offroad::AStarResult result;
   astar.plan(view, start, goal, result);
   const std::size_t expansions = result.expansions;
@@ -275,7 +275,9 @@ void run_costmap(benchmark::State& state, const offroad::CostView& view, const E
   state.SetLabel(offroad::to_string(status));
 }
 
-void BM_CostMapFullExpansion(benchmark::State& state) {
+/// The goal sits inside a closed lethal ring, so it is unreachable. `probe` = 0 disables the
+/// unreachable-goal probe: the search then expands every reachable cell (the raw throughput case).
+void costmap_unreachable(benchmark::State& state, std::size_t probe) {
   GradedCostMap map;
   // The goal sits inside a closed lethal ring: unreachable, so every reachable cell is expanded.
   const int gx = 450;
@@ -286,9 +288,14 @@ void BM_CostMapFullExpansion(benchmark::State& state) {
     }
   }
   map.costs(gy, gx) = 0.0f;
-  run_costmap(state, map.view(), {256, 256}, {gx, gy});
+  offroad::AStarGridParams params;  // the paper's settings: Euclidean heuristic
+  params.unreachable_probe_cells = probe;
+  run_costmap(state, map.view(), {256, 256}, {gx, gy}, params);
 }
+void BM_CostMapFullExpansion(benchmark::State& state) { costmap_unreachable(state, 0); }
 BENCHMARK(BM_CostMapFullExpansion)->Name("AStar/costmap512/full_expansion")->Unit(benchmark::kMillisecond);
+void BM_CostMapUnreachablePocket(benchmark::State& state) { costmap_unreachable(state, 4096); }
+BENCHMARK(BM_CostMapUnreachablePocket)->Name("AStar/costmap512/unreachable_probe")->Unit(benchmark::kMillisecond);
 
 void BM_CostMapTypical(benchmark::State& state) {
   GradedCostMap map;
@@ -298,7 +305,7 @@ void BM_CostMapTypical(benchmark::State& state) {
   }
   const Eigen::Vector2i goal(256 + 125, 256);
   map.costs(goal.y(), goal.x()) = 0.2f;
-  run_costmap(state, map.view(), {256, 256}, goal);
+  run_costmap(state, map.view(), {256, 256}, goal, offroad::AStarGridParams{});
 }
 BENCHMARK(BM_CostMapTypical)->Name("AStar/costmap512/typical")->Unit(benchmark::kMillisecond);
 

@@ -9,4 +9,6 @@
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
+#include "offroad/io/movingai.hpp"
+#include "offroad/planning/astar_grid.hpp"
 #include "offroad/version.hpp"

@@ -145,7 +145,10 @@ TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
       const auto r = astar.plan(world.view(), start, goal);
       ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "trial " << trial;
       EXPECT_EQ(d2(r.end_cell, goal), best_d2) << "trial " << trial;
-      EXPECT_NEAR(r.cost, best_cost, 1e-9 * std::max(1.0, best_cost)) << "trial " << trial;
+      // Among equally close cells any may be chosen; the path to it must be optimal.
+      const double to_end = ref.dijkstra(0, 0)[static_cast<std::size_t>(r.end_cell.y() * 25 + r.end_cell.x())];
+      EXPECT_NEAR(r.cost, to_end, 1e-9 * std::max(1.0, to_end)) << "trial " << trial;
+      (void)best_cost;
       EXPECT_NEAR(ref.check_path(r.cells, start, r.end_cell), r.cost, 1e-9 * std::max(1.0, r.cost));
       params.fallback_to_closest = false;
       astar.set_params(params);
@@ -178,6 +181,81 @@ TEST(AStarGridEdgeCases, UnreachableGoalFallsBackToTheClosestReachableCell) {
   EXPECT_EQ(r.expansions, static_cast<std::size_t>(30 * 20 - 4 * 8 - 7 * 7));
   // From inside the pocket the goal is reachable.
   EXPECT_EQ(astar.plan(world.view(), {20, 7}, goal).status, AStarStatus::Reached);
+}
+
+TEST(AStarGridEdgeCases, UnreachableGoalProbeStopsEarlyWithTheSameAnswer) {
+  // The same walled pocket on a larger map: with the probe, the search stops as soon as it settles
+  // the nearest cell outside the pocket; without it, it expands everything reachable.
+  World world(120, 80);
+  for (int x = 78; x <= 86; ++x) {
+    world.block(x, 35);
+    world.block(x, 43);
+  }
+  for (int y = 35; y <= 43; ++y) {
+    world.block(78, y);
+    world.block(86, y);
+  }
+  const Eigen::Vector2i goal(82, 39);
+  const auto ref = world.reference();
+  const auto [best_d2, best_cost] = closest_reachable(ref, {1, 1}, goal);
+  (void)best_cost;
+  const auto dist = ref.dijkstra(1, 1);
+  for (std::size_t probe : {std::size_t{0}, std::size_t{1}, std::size_t{64}, std::size_t{4096}}) {
+    offroad::AStarGridParams params;
+    params.unreachable_probe_cells = probe;
+    offroad::AStarGrid astar(params);
+    const auto r = astar.plan(world.view(), {1, 1}, goal);
+    ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "probe " << probe;
+    EXPECT_EQ(d2(r.end_cell, goal), best_d2) << "probe " << probe;
+    const double expected = dist[static_cast<std::size_t>(r.end_cell.y() * 120 + r.end_cell.x())];
+    EXPECT_NEAR(r.cost, expected, 1e-9 * expected) << "probe " << probe;
+    const std::size_t reachable = 120 * 80 - 4 * 8 - 7 * 7;
+    if (probe == 0 || probe == 1 || probe >= reachable) {
+      // Disabled, or too small to hold the pocket's 49 cells, or never reached: full expansion.
+      EXPECT_EQ(r.expansions, reachable) << "probe " << probe;
+    } else {
+      EXPECT_LT(r.expansions, reachable / 2) << "probe " << probe;
+    }
+  }
+}
+
+TEST(AStarGridEdgeCases, UnreachableProbeMatchesBruteForceOnRandomGrids) {
+  const std::uint64_t seed = 31;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  for (int trial = 0; trial < 200; ++trial) {
+    World world(20, 20);
+    for (int i = 0; i < 130; ++i) world.block(static_cast<int>(rng() % 20), static_cast<int>(rng() % 20));
+    world.costs(0, 0) = 0.0f;
+    const Eigen::Vector2i goal(static_cast<int>(rng() % 20), static_cast<int>(rng() % 20));
+    world.costs(goal.y(), goal.x()) = 0.0f;
+    const auto ref = world.reference();
+    const auto dist = ref.dijkstra(0, 0);
+    const auto [best_d2, best_cost] = closest_reachable(ref, {0, 0}, goal);
+    (void)best_cost;
+    offroad::AStarGridParams params;
+    params.unreachable_probe_cells = 1 + static_cast<std::size_t>(rng() % 40);
+    params.corner_cutting = trial % 2 ? offroad::CornerCutting::Allowed : offroad::CornerCutting::Forbidden;
+    offroad::test::RefGrid cut_ref = ref;
+    cut_ref.corner_cutting = trial % 2 == 1;
+    const auto cut_dist = cut_ref.dijkstra(0, 0);
+    const auto [cut_d2, cut_cost] = closest_reachable(cut_ref, {0, 0}, goal);
+    (void)cut_cost;
+    offroad::AStarGrid astar(params);
+    const auto r = astar.plan(world.view(), {0, 0}, goal);
+    const double goal_cost = cut_dist[static_cast<std::size_t>(goal.y() * 20 + goal.x())];
+    if (goal_cost < offroad::test::RefGrid::kInf) {
+      ASSERT_EQ(r.status, AStarStatus::Reached) << "trial " << trial;
+      EXPECT_NEAR(r.cost, goal_cost, 1e-9 * std::max(1.0, goal_cost));
+    } else {
+      ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "trial " << trial;
+      EXPECT_EQ(d2(r.end_cell, goal), cut_d2) << "trial " << trial;
+      const double expected = cut_dist[static_cast<std::size_t>(r.end_cell.y() * 20 + r.end_cell.x())];
+      EXPECT_NEAR(r.cost, expected, 1e-9 * std::max(1.0, expected)) << "trial " << trial;
+    }
+    (void)dist;
+    (void)best_d2;
+  }
 }
 
 TEST(AStarGridEdgeCases, StartInLethalEscapesToTheNearestFreeCell) {

@@ -70,6 +70,11 @@ struct AStarGridParams {
   std::size_t max_expansions = 0;
   /// Also compute the line-of-sight shortcut of the path (AStarResult::shortcut).
   bool shortcut = false;
+  /// Unreachable-goal probe: once a search has expanded this many cells without reaching a free
+  /// goal, a flood fill of at most this many cells from the goal checks whether the goal lies in a
+  /// sealed pocket. If so, the search stops at the nearest reachable cell outside the pocket
+  /// instead of expanding everything it can reach. 0 disables the probe.
+  std::size_t unreachable_probe_cells = 4096;
 
   /// Throws InvalidParameter naming the offending field.
   void validate() const {
@@ -243,6 +248,7 @@ class AStarGrid {
     // grows. new[] of a trivial type leaves the pages untouched until used.
     const std::size_t queue_capacity = 8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 8;
     heap_.reset(new Entry[queue_capacity]);
+    flood_.reset(new std::uint32_t[static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 1]);
     stack_.reset(new Entry[queue_capacity]);
     generation_ = 0;
   }
@@ -305,7 +311,8 @@ class AStarGrid {
     double g;
     /// generation << 4 | closed bit (8) | index of the move that reached the cell (0..7).
     std::uint32_t tag;
-    std::uint32_t unused;
+    /// Generation of the last unreachable-goal flood fill that marked the cell.
+    std::uint32_t flood;
   };
   struct Entry {
     std::uint32_t key;  ///< bits of the float f = g + h
@@ -379,7 +386,13 @@ class AStarGrid {
   /// Nearest free cell (Euclidean, in cells) to (cx, cy) within squared radius max_d2; returns the
   /// squared distance (or -1 when none) and the cell through `found`.
   std::int64_t nearest_free(int cx, int cy, double max_d2, Eigen::Vector2i& found) const {
-    if (free_at(index_of(cx, cy))) {
+    return nearest_free_if(cx, cy, max_d2, found, [this](std::uint32_t i) { return free_at(i); });
+  }
+
+  /// As nearest_free, for the cells accepted by `accept(index)`.
+  template <typename Accept>
+  std::int64_t nearest_free_if(int cx, int cy, double max_d2, Eigen::Vector2i& found, const Accept& accept) const {
+    if (accept(index_of(cx, cy))) {
       found = {cx, cy};
       return 0;
     }
@@ -390,7 +403,7 @@ class AStarGrid {
       if (static_cast<double>(r2) > max_d2) break;
       if (best >= 0 && r2 > best) break;
       auto visit = [&](int x, int y) {
-        if (x < 0 || y < 0 || x >= width_ || y >= height_ || !free_at(index_of(x, y))) return;
+        if (x < 0 || y < 0 || x >= width_ || y >= height_ || !accept(index_of(x, y))) return;
         const std::int64_t d2 =
             static_cast<std::int64_t>(x - cx) * (x - cx) + static_cast<std::int64_t>(y - cy) * (y - cy);
         if (static_cast<double>(d2) <= max_d2 && (best < 0 || d2 < best)) {
@@ -602,6 +615,45 @@ class AStarGrid {
     return true;
   }
 
+  /// Flood fill from the goal through cells the search has not seen, at most `limit` cells, under
+  /// the same move rules (which are symmetric, so this is the goal's connected region). Returns true
+  /// when the region closes without touching a cell the search has seen: the goal is unreachable
+  /// and its region is marked with `flood == gen`.
+  template <bool kCornerCutting>
+  bool goal_sealed_off(std::uint32_t goal_index, std::uint32_t gen, std::size_t limit) {
+    const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
+    const std::int32_t offset[8] = {1, -1, pitch, -pitch, pitch + 1, pitch - 1, -pitch + 1, -pitch - 1};
+    const std::int32_t ox[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+    const std::int32_t oy[8] = {0, 0, pitch, -pitch, pitch, pitch, -pitch, -pitch};
+    Node* const nodes = nodes_.get();
+    std::uint32_t* const queue = flood_.get();
+    std::size_t head = 0;
+    std::size_t tail = 0;
+    const std::size_t cap = std::min(limit, static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+    if ((nodes[goal_index].tag >> 4) == gen) return false;
+    queue[tail++] = goal_index;
+    nodes[goal_index].flood = gen;
+    while (head < tail) {
+      const std::int32_t u = static_cast<std::int32_t>(queue[head++]);
+      for (int k = 0; k < 8; ++k) {
+        const std::uint32_t v = static_cast<std::uint32_t>(u + offset[k]);
+        if (!free_at(v)) continue;
+        if constexpr (!kCornerCutting) {
+          if (k >= 4 &&
+              (!free_at(static_cast<std::uint32_t>(u + ox[k])) || !free_at(static_cast<std::uint32_t>(u + oy[k])))) {
+            continue;
+          }
+        }
+        if ((nodes[v].tag >> 4) == gen) return false;  // the search reached the goal's region
+        if (nodes[v].flood == gen) continue;
+        if (tail == cap) return false;  // too large to settle cheaply
+        nodes[v].flood = gen;
+        queue[tail++] = v;
+      }
+    }
+    return true;
+  }
+
   template <AStarHeuristic H, bool kCornerCutting, bool kRadix>
   SearchOutcome run(const Eigen::Vector2i& start, const Eigen::Vector2i& goal, double hscale, bool goal_lethal,
                     std::int64_t stop_d2) {
@@ -609,6 +661,7 @@ class AStarGrid {
       for (std::size_t i = 0, n = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height_) + 2); i < n;
            ++i) {
         nodes_[i].tag = 0;
+        nodes_[i].flood = 0;
       }
       generation_ = 0;
     }
@@ -648,6 +701,8 @@ class AStarGrid {
         binary_push(key_of(f), node);
       }
     };
+    bool stop_enabled = goal_lethal;
+    const std::size_t probe_at = goal_lethal ? 0 : params_.unreachable_probe_cells;
     std::int64_t best_d2 = std::numeric_limits<std::int64_t>::max();
     double best_g = 0.0;
     std::uint32_t best = start_index;
@@ -689,7 +744,18 @@ class AStarGrid {
           best_d2 = d2;
           best_g = gu;
           best = u;
-          if (goal_lethal && d2 <= stop_d2) break;
+          if (stop_enabled && d2 <= stop_d2) break;
+        }
+      }
+      if (expansions == probe_at && goal_sealed_off<kCornerCutting>(goal_index, gen, probe_at)) {
+        // The goal is unreachable: the best any search can do is the nearest free cell outside its
+        // region. Stop once a settled cell is that close (perhaps right now).
+        Eigen::Vector2i unused;
+        stop_d2 = nearest_free_if(gx, gy, 1e300, unused,
+                                  [&](std::uint32_t i) { return free_at(i) && nodes[i].flood != gen; });
+        if (stop_d2 >= 0) {
+          stop_enabled = true;
+          if (best_d2 <= stop_d2) break;
         }
       }
       const double fu = static_cast<double>(factor[u]);
@@ -808,6 +874,7 @@ class AStarGrid {
   std::vector<Entry> buckets_[kBuckets];
   std::uint64_t nonempty_ = 0;
   std::unique_ptr<Entry[]> heap_;
+  std::unique_ptr<std::uint32_t[]> flood_;
   std::unique_ptr<Entry[]> stack_;
   std::size_t heap_size_ = 0;
   std::size_t stack_size_ = 0;
