@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <functional>
+#include <random>
 #include <string>
 
 #include "astar_reference.hpp"
@@ -184,6 +185,57 @@ TEST(MovingAiParser, ScenarioErrorsNameFileAndLine) {
   expect_parse_error(scen("version 1\n0\tm.map\t4\t4\t0\t0\t3\t3\t-2\n"), 2, "optimal_length");
   expect_parse_error(scen("version 1\nx\tm.map\t4\t4\t0\t0\t3\t3\t1\n"), 2, "bucket");
   EXPECT_THROW(offroad::read_movingai_scenarios("/nonexistent/file.scen"), offroad::ParseError);
+}
+
+}  // namespace
+
+namespace {
+
+// A poor man's fuzzer for the buffer parsers: random byte edits of valid files must either parse
+// or throw ParseError, never crash or throw anything else (run under ASan/UBSan in CI).
+TEST(MovingAiParser, RandomEditsParseOrThrowParseError) {
+  const std::uint64_t seed = 99;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  const std::string map = "type octile\r\nheight 3\r\nwidth 4\r\nmap\r\n.@T.\r\n....\r\nGSW@\r\n";
+  const std::string scen = "version 1\n0\tm.map\t4\t3\t0\t0\t3\t2\t3.41421356\n1\tm.map\t4\t3\t1\t1\t2\t1\t1\n";
+  const char alphabet[] = ".@TGSW \t\r\n0123456789-+eE.version typemapheightwidth";
+  int parsed = 0;
+  for (int i = 0; i < 4000; ++i) {
+    std::string text = i % 2 == 0 ? map : scen;
+    const int edits = 1 + static_cast<int>(rng() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t pos = text.empty() ? 0 : static_cast<std::size_t>(rng() % text.size());
+      const char c = alphabet[rng() % (sizeof(alphabet) - 1)];
+      switch (rng() % 3) {
+        case 0:
+          if (!text.empty()) text[pos] = c;
+          break;
+        case 1:
+          text.insert(text.begin() + static_cast<std::ptrdiff_t>(pos), c);
+          break;
+        default:
+          if (!text.empty()) text.erase(pos, 1 + rng() % 3);
+          break;
+      }
+    }
+    try {
+      if (i % 2 == 0) {
+        const auto m = offroad::parse_movingai_map(text, "fuzz.map");
+        EXPECT_EQ(m.cells.size(), static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height));
+      } else {
+        for (const auto& p : offroad::parse_movingai_scenarios(text, "fuzz.scen")) {
+          EXPECT_TRUE(p.start_x >= 0 && p.start_x < p.map_width && p.goal_y >= 0 && p.goal_y < p.map_height);
+        }
+      }
+      ++parsed;
+    } catch (const offroad::ParseError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("fuzz.", 0), 0u) << e.what();
+    }
+  }
+  // Some edits are harmless (a changed map character): both outcomes occur.
+  EXPECT_GT(parsed, 0);
+  EXPECT_LT(parsed, 4000);
 }
 
 }  // namespace

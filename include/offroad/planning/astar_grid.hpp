@@ -214,9 +214,10 @@ inline GridGeometry astar_geometry(const C& costs) {
 
 }  // namespace detail
 
-/// A* on 8-connected cost grids with preallocated flat state: after the first search on a grid
-/// size, searches allocate nothing (except growing an AStarResult past its previous capacity).
-/// Not thread-safe: use one instance per thread.
+/// A* on 8-connected cost grids with preallocated flat state indexed by cell (a padded grid with a
+/// lethal border, generation stamps instead of clearing). After warm-up on a grid size, searches
+/// allocate nothing: the only growth left is an AStarResult or a radix bucket needing more room
+/// than ever before. Not thread-safe: use one instance per thread.
 class AStarGrid {
  public:
   explicit AStarGrid(const AStarGridParams& params = AStarGridParams{}) : params_(params) { params_.validate(); }
@@ -241,11 +242,11 @@ class AStarGrid {
     factor_.reset(new float[cells]);
     // The one-cell lethal border is what lets the inner loop skip bounds checks.
     std::fill(factor_.get(), factor_.get() + cells, kLethalCost);
-    // Each expansion pushes at most 8 entries, so 8 per cell bounds the queue: it never grows.
-    // new[] of a trivial type leaves the pages untouched until used.
+    // Radix buckets are vectors that keep their capacity across searches: they grow only while a
+    // search needs more room than every earlier one (in practice during the first few searches).
     for (std::uint32_t i = 0; i < kBuckets; ++i) buckets_[i].reserve(1024);
-    // Each expansion pushes at most 8 entries, so 8 per cell bounds the binary queue: it never
-    // grows. new[] of a trivial type leaves the pages untouched until used.
+    // Each expansion pushes at most 8 entries, so 8 per cell bounds the binary heap and its LIFO
+    // stack: they never grow. new[] of a trivial type leaves the pages untouched until used.
     const std::size_t queue_capacity = 8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 8;
     heap_.reset(new Entry[queue_capacity]);
     flood_.reset(new std::uint32_t[static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 1]);
