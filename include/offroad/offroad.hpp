@@ -22,4 +22,6 @@
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/grid/wrapping_grid_map.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/io/movingai.hpp"
+#include "offroad/planning/astar_grid.hpp"
 #include "offroad/version.hpp"
