@@ -1,0 +1,155 @@
+// Gradient of analytic surfaces and against a naive branchy reference with unknown cells.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "offroad/filters/gradient.hpp"
+#include "offroad_test_data.hpp"
+
+namespace {
+
+// OFFROAD_PRINT_SEED calls RecordProperty unqualified, which a typed test's dependent base class
+// hides; this forwards to it.
+void RecordProperty(const std::string& key, const std::string& value) { ::testing::Test::RecordProperty(key, value); }
+
+using offroad::Gradient;
+using offroad::GradientParams;
+using offroad::GridArray;
+
+template <typename Scalar>
+class GradientTest : public ::testing::Test {};
+using Scalars = ::testing::Types<float, double>;
+TYPED_TEST_SUITE(GradientTest, Scalars);
+
+template <typename Scalar>
+double tolerance() {
+  return std::is_same_v<Scalar, float> ? 2e-4 : 1e-9;
+}
+
+TYPED_TEST(GradientTest, PlaneIsExactEverywhereIncludingEdges) {
+  using Scalar = TypeParam;
+  const double res = 0.2, a = 0.35, b = -1.2;
+  const int rows = 23, cols = 31;
+  GridArray<Scalar> h(rows, cols);
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x) h(y, x) = static_cast<Scalar>(a * (x + 0.5) * res + b * (y + 0.5) * res + 4.0);
+  Gradient<Scalar> grad(GradientParams{res}, cols, rows);
+  GridArray<Scalar> s, gx, gy;
+  EXPECT_EQ(grad.compute(h, s, gx, gy), rows * cols);
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      ASSERT_NEAR(gx(y, x), a, tolerance<Scalar>() * 10) << y << "," << x;
+      ASSERT_NEAR(gy(y, x), b, tolerance<Scalar>() * 10) << y << "," << x;
+      ASSERT_NEAR(s(y, x), std::hypot(a, b), tolerance<Scalar>() * 10);
+    }
+  }
+}
+
+TYPED_TEST(GradientTest, ParaboloidCentralInsideOneSidedAtEdges) {
+  using Scalar = TypeParam;
+  const double res = 0.25, k = 0.4;
+  const int n = 20;
+  auto coord = [&](int i) { return (i + 0.5) * res - 2.5; };
+  GridArray<Scalar> h(n, n);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) h(y, x) = static_cast<Scalar>(k * (coord(x) * coord(x) + coord(y) * coord(y)));
+  Gradient<Scalar> grad(GradientParams{res}, n, n);
+  GridArray<Scalar> s, gx, gy;
+  grad.compute(h, s, gx, gy);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      // Central differences are exact on a quadratic; a one-sided difference is off by k * res.
+      double ex = 2 * k * coord(x), ey = 2 * k * coord(y);
+      if (x == 0) ex += k * res;
+      if (x == n - 1) ex -= k * res;
+      if (y == 0) ey += k * res;
+      if (y == n - 1) ey -= k * res;
+      ASSERT_NEAR(gx(y, x), ex, tolerance<Scalar>()) << y << "," << x;
+      ASSERT_NEAR(gy(y, x), ey, tolerance<Scalar>()) << y << "," << x;
+      ASSERT_NEAR(s(y, x), std::hypot(ex, ey), tolerance<Scalar>());
+      if (x > 0 && x < n - 1) {
+        ASSERT_NEAR(gx(y, x), 2 * k * coord(x), tolerance<Scalar>());
+      }
+    }
+  }
+}
+
+// The documented rule, written with branches.
+template <typename Scalar>
+double naive_axis(const GridArray<Scalar>& h, int y, int x, int dy, int dx, double res) {
+  const auto known = [&](int yy, int xx) {
+    return yy >= 0 && xx >= 0 && yy < h.rows() && xx < h.cols() && std::isfinite(h(yy, xx));
+  };
+  if (!known(y, x)) return std::numeric_limits<double>::quiet_NaN();
+  const bool m = known(y - dy, x - dx), p = known(y + dy, x + dx);
+  const double c = h(y, x);
+  if (m && p) return (h(y + dy, x + dx) - h(y - dy, x - dx)) / (2 * res);
+  if (p) return (h(y + dy, x + dx) - c) / res;
+  if (m) return (c - h(y - dy, x - dx)) / res;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+TYPED_TEST(GradientTest, MatchesNaiveReferenceNextToUnknownCells) {
+  using Scalar = TypeParam;
+  const unsigned seed = 4242;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const double res = 0.2;
+  const int rows = 41, cols = 29;
+  GridArray<Scalar> h(rows, cols);
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const double u = uni(rng);
+      h(y, x) = u < 0.3    ? std::numeric_limits<Scalar>::quiet_NaN()
+                : u < 0.32 ? std::numeric_limits<Scalar>::infinity()
+                           : static_cast<Scalar>(3.0 * uni(rng));
+    }
+  }
+  Gradient<Scalar> grad(GradientParams{res}, cols, rows);
+  GridArray<Scalar> s, gx, gy;
+  const long known = grad.compute(h, s, gx, gy);
+  long expected_known = 0, one_sided = 0, isolated = 0;
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const double ex = naive_axis(h, y, x, 0, 1, res), ey = naive_axis(h, y, x, 1, 0, res);
+      if (std::isnan(ex)) {
+        ASSERT_TRUE(std::isnan(gx(y, x))) << y << "," << x;
+      } else {
+        ASSERT_NEAR(gx(y, x), ex, tolerance<Scalar>() * 100) << y << "," << x;
+      }
+      if (std::isnan(ey)) {
+        ASSERT_TRUE(std::isnan(gy(y, x))) << y << "," << x;
+      } else {
+        ASSERT_NEAR(gy(y, x), ey, tolerance<Scalar>() * 100) << y << "," << x;
+      }
+      const bool k = !std::isnan(ex) && !std::isnan(ey);
+      expected_known += k;
+      if (k) {
+        ASSERT_NEAR(s(y, x), std::hypot(ex, ey), tolerance<Scalar>() * 100);
+      } else {
+        ASSERT_TRUE(std::isnan(s(y, x)));
+      }
+      if (std::isfinite(h(y, x)) && x > 0 && x + 1 < cols && std::isfinite(h(y, x - 1)) != std::isfinite(h(y, x + 1)))
+        ++one_sided;
+      if (std::isfinite(h(y, x)) && std::isnan(ex)) ++isolated;
+    }
+  }
+  EXPECT_EQ(known, expected_known);
+  EXPECT_GT(one_sided, 50) << "the map must exercise one-sided differences";
+  EXPECT_GT(isolated, 5) << "and cells with no known neighbour";
+}
+
+TEST(GradientParams, ValidateNamesTheField) {
+  try {
+    GradientParams{0.0}.validate();
+    ADD_FAILURE();
+  } catch (const offroad::InvalidParameter& e) {
+    EXPECT_EQ(e.parameter(), "resolution_m");
+  }
+}
+
+}  // namespace
