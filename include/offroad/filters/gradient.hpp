@@ -73,33 +73,48 @@ class Gradient {
       Scalar* s_out = slope.data() + iy * w;
       Scalar* x_out = grad_x.data() + iy * w;
       Scalar* y_out = grad_y.data() + iy * w;
-      long row_known = 0;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
-        const Scalar c = p[ix];
-        const Scalar gx = axis(p[ix - 1], c, p[ix + 1], inv_res);
-        const Scalar gy = axis(below[ix], c, above[ix], inv_res);
-        const Scalar s = std::sqrt(gx * gx + gy * gy);
-        x_out[ix] = gx;
-        y_out[ix] = gy;
-        s_out[ix] = s;
-        row_known += static_cast<long>(s == s);
-      }
+      const long row_known = row(p, below, above, inv_res, s_out, x_out, y_out, w);
       known += row_known;
+      // std::sqrt in the loop above would keep it scalar (errno handling under the default
+      // -fmath-errno); Eigen's packet sqrt does not set errno.
+      Eigen::Map<Eigen::Array<Scalar, Eigen::Dynamic, 1>> s_row(s_out, w);
+      s_row = s_row.sqrt();
     }
     return known;
   }
 
  private:
+  // One row; writes squared slope into s_out (sqrt taken afterwards). Returns the known cells.
+  static long row(const Scalar* OFFROAD_RESTRICT p, const Scalar* OFFROAD_RESTRICT below,
+                  const Scalar* OFFROAD_RESTRICT above, Scalar inv_res, Scalar* OFFROAD_RESTRICT s_out,
+                  Scalar* OFFROAD_RESTRICT x_out, Scalar* OFFROAD_RESTRICT y_out, std::ptrdiff_t w) {
+    // A 32-bit counter: widening a 64-bit one costs a quarter of the loop.
+    unsigned known = 0;
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      const Scalar c = p[ix];
+      const Scalar gx = axis(p[ix - 1], c, p[ix + 1], inv_res);
+      const Scalar gy = axis(below[ix], c, above[ix], inv_res);
+      const Scalar s2 = gx * gx + gy * gy;
+      x_out[ix] = gx;
+      y_out[ix] = gy;
+      s_out[ix] = s2;
+      known += static_cast<unsigned>(s2 == s2);
+    }
+    return static_cast<long>(known);
+  }
+
   // One axis, branch-free: an unknown neighbour is replaced by the centre (so its difference is
-  // 0) and the divisor counts the known neighbours; (c - c) turns an unknown centre into NaN, and
-  // 0 / 0 marks a cell with no known neighbour.
+  // 0) and the factor halves when both are known; (c - c) turns an unknown centre into NaN, and a
+  // cell with no known neighbour gets NaN. Selects instead of a division: divisions dominated.
   static Scalar axis(Scalar minus, Scalar c, Scalar plus, Scalar inv_res) {
     const bool known_minus = (minus - minus) == Scalar(0);
     const bool known_plus = (plus - plus) == Scalar(0);
     const Scalar hm = detail::bit_select(known_minus, minus, c);
     const Scalar hp = detail::bit_select(known_plus, plus, c);
-    const Scalar n = static_cast<Scalar>(static_cast<int>(known_minus) + static_cast<int>(known_plus));
-    return (hp - hm) * inv_res / n + (c - c);
+    const Scalar factor = detail::bit_select(known_minus & known_plus, Scalar(0.5) * inv_res, inv_res);
+    const Scalar none =
+        detail::bit_select(known_minus | known_plus, Scalar(0), std::numeric_limits<Scalar>::quiet_NaN());
+    return (hp - hm) * factor + (c - c) + none;
   }
 
   void resize(Grid& grid) const {

@@ -16,6 +16,10 @@
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace offroad {
 
 /// Configuration of NormalizedConvolution.
@@ -118,67 +122,28 @@ class NormalizedConvolution {
     }
     const int r = params_.radius_cells;
     const std::ptrdiff_t w = width_;
-    const int taps = 2 * r + 1;
     const Scalar* g = kernel_.data();
     NormalizedConvolutionStats stats;
 
-    // Pass 1: per row, certainty-weighted heights, then the horizontal convolution into the padded
-    // column buffers.
+    // Pass 1: per row, certainty-weighted heights, then the row convolution into the column
+    // buffers (whose r zero rows above and below stand for the outside of the grid).
     long invalid = 0;
     for (int iy = 0; iy < height_; ++iy) {
-      const Scalar* h_row = height.data() + iy * w;
-      const Scalar* c_row = certainty.data() + iy * w;
-      Scalar* pc = row_c_.data() + r;
-      Scalar* pch = row_ch_.data() + r;
-      long row_invalid = 0;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
-        const Scalar h = h_row[ix];
-        const Scalar c = c_row[ix];
-        const bool finite_h = (h - h) == Scalar(0);  // false for NaN and +-Inf
-        const bool positive_c = c > Scalar(0);       // false for NaN
-        const bool valid = finite_h && positive_c;
-        pc[ix] = detail::bit_select(valid, c, Scalar(0));
-        pch[ix] = detail::bit_select(valid, c * h, Scalar(0));
-        row_invalid += static_cast<long>(positive_c && !finite_h) + static_cast<long>(c != c);
-      }
-      invalid += row_invalid;
-      Scalar* out_c = col_c_.data() + (iy + r) * w;
-      Scalar* out_ch = col_ch_.data() + (iy + r) * w;
-      horizontal(row_c_.data(), row_ch_.data(), g, taps, out_c, out_ch, w);
+      invalid += prepare(height.data() + iy * w, certainty.data() + iy * w, row_c_.data() + r, row_ch_.data() + r, w);
+      convolve(row_c_.data(), row_ch_.data(), 1, g, r, col_c_.data() + (iy + r) * w, col_ch_.data() + (iy + r) * w, w);
     }
     stats.invalid = invalid;
 
-    // Pass 2: vertical convolution, fused with the output rule.
+    // Pass 2: column convolution, one output row at a time, then the output rule on that row. The
+    // inputs are read again here (not before), so the outputs may be the inputs.
     const Scalar min_support = static_cast<Scalar>(params_.min_support);
     const Scalar observed_min = static_cast<Scalar>(params_.observed_min_certainty);
-    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
-    const Scalar tiny = std::numeric_limits<Scalar>::min();
     long observed = 0;
     long filled = 0;
     for (int iy = 0; iy < height_; ++iy) {
-      Scalar* ac = acc_c_.data();
-      Scalar* ach = acc_ch_.data();
-      vertical(col_c_.data() + iy * w, col_ch_.data() + iy * w, g, taps, ac, ach, w);
-      const Scalar* h_row = height.data() + iy * w;
-      const Scalar* c_row = certainty.data() + iy * w;
-      Scalar* ho = height_filled.data() + iy * w;
-      Scalar* co = certainty_filled.data() + iy * w;
-      long row_observed = 0;
-      long row_filled = 0;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
-        const Scalar h = h_row[ix];
-        const Scalar c = c_row[ix];
-        const Scalar support = ac[ix];
-        const bool is_observed = ((h - h) == Scalar(0)) && (c > observed_min);
-        const bool is_filled = !is_observed && (support >= min_support);
-        const Scalar fill_h = ach[ix] / std::max(support, tiny);
-        ho[ix] = detail::bit_select(is_observed, h, detail::bit_select(is_filled, fill_h, nan));
-        co[ix] = detail::bit_select(is_observed, c, detail::bit_select(is_filled, support, Scalar(0)));
-        row_observed += static_cast<long>(is_observed);
-        row_filled += static_cast<long>(is_filled);
-      }
-      observed += row_observed;
-      filled += row_filled;
+      convolve(col_c_.data() + iy * w, col_ch_.data() + iy * w, w, g, r, acc_c_.data(), acc_ch_.data(), w);
+      finish(height.data() + iy * w, certainty.data() + iy * w, acc_c_.data(), acc_ch_.data(), min_support,
+             observed_min, height_filled.data() + iy * w, certainty_filled.data() + iy * w, w, observed, filled);
     }
     stats.observed = observed;
     stats.filled = filled;
@@ -187,46 +152,115 @@ class NormalizedConvolution {
   }
 
  private:
-  // out[x] = sum_k g[k] in[x + k] over a zero-padded row; tap-outer so each tap is one vector sweep.
-  static void horizontal(const Scalar* in_c, const Scalar* in_ch, const Scalar* g, int taps, Scalar* out_c,
-                         Scalar* out_ch, std::ptrdiff_t w) {
+  // out[x] = sum_{k=-r..r} g[r + k] in[x + (r + k) step] for both layers: step 1 is the row pass
+  // over a zero-padded row, step w the column pass over zero-padded rows. The kernel is symmetric,
+  // so each pair of taps costs one multiplication.
+  static void convolve(const Scalar* OFFROAD_RESTRICT in_c, const Scalar* OFFROAD_RESTRICT in_ch, std::ptrdiff_t step,
+                       const Scalar* OFFROAD_RESTRICT g, int r, Scalar* OFFROAD_RESTRICT out_c,
+                       Scalar* OFFROAD_RESTRICT out_ch, std::ptrdiff_t w) {
+    std::ptrdiff_t x0 = 0;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<Scalar, float>) x0 = convolve_sse2(in_c, in_ch, step, g, r, out_c, out_ch, w);
+#endif
+    if (x0 == w) return;
+    const Scalar* centre_c = in_c + r * step;
+    const Scalar* centre_ch = in_ch + r * step;
     {
-      const Scalar g0 = g[0];
-      for (std::ptrdiff_t x = 0; x < w; ++x) {
-        out_c[x] = g0 * in_c[x];
-        out_ch[x] = g0 * in_ch[x];
+      const Scalar g0 = g[r];
+      for (std::ptrdiff_t x = x0; x < w; ++x) {
+        out_c[x] = g0 * centre_c[x];
+        out_ch[x] = g0 * centre_ch[x];
       }
     }
-    for (int k = 1; k < taps; ++k) {
-      const Scalar gk = g[k];
-      const Scalar* a = in_c + k;
-      const Scalar* b = in_ch + k;
-      for (std::ptrdiff_t x = 0; x < w; ++x) {
-        out_c[x] += gk * a[x];
-        out_ch[x] += gk * b[x];
+    for (int k = 1; k <= r; ++k) {
+      const Scalar gk = g[r + k];
+      const Scalar* am = centre_c - k * step;
+      const Scalar* ap = centre_c + k * step;
+      const Scalar* bm = centre_ch - k * step;
+      const Scalar* bp = centre_ch + k * step;
+      for (std::ptrdiff_t x = x0; x < w; ++x) {
+        out_c[x] += gk * (am[x] + ap[x]);
+        out_ch[x] += gk * (bm[x] + bp[x]);
       }
     }
   }
 
-  // out[x] = sum_k g[k] col[(k) * w + x], rows starting at the first padded row of the window.
-  static void vertical(const Scalar* col_c, const Scalar* col_ch, const Scalar* g, int taps, Scalar* out_c,
-                       Scalar* out_ch, std::ptrdiff_t w) {
-    {
-      const Scalar g0 = g[0];
-      for (std::ptrdiff_t x = 0; x < w; ++x) {
-        out_c[x] = g0 * col_c[x];
-        out_ch[x] = g0 * col_ch[x];
+#if defined(__SSE2__)
+  // Blocks of 8 cells per layer with the sums held in registers across the taps (compilers do
+  // not keep such a block in registers by themselves). Returns the first cell not done.
+  static std::ptrdiff_t convolve_sse2(const float* OFFROAD_RESTRICT in_c, const float* OFFROAD_RESTRICT in_ch,
+                                      std::ptrdiff_t step, const float* OFFROAD_RESTRICT g, int r,
+                                      float* OFFROAD_RESTRICT out_c, float* OFFROAD_RESTRICT out_ch, std::ptrdiff_t w) {
+    const float* centre_c = in_c + r * step;
+    const float* centre_ch = in_ch + r * step;
+    const __m128 g0 = _mm_set1_ps(g[r]);
+    std::ptrdiff_t x = 0;
+    for (; x + 8 <= w; x += 8) {
+      __m128 c0 = _mm_mul_ps(g0, _mm_loadu_ps(centre_c + x));
+      __m128 c1 = _mm_mul_ps(g0, _mm_loadu_ps(centre_c + x + 4));
+      __m128 h0 = _mm_mul_ps(g0, _mm_loadu_ps(centre_ch + x));
+      __m128 h1 = _mm_mul_ps(g0, _mm_loadu_ps(centre_ch + x + 4));
+      for (int k = 1; k <= r; ++k) {
+        const __m128 gk = _mm_set1_ps(g[r + k]);
+        const std::ptrdiff_t off = k * step;
+        c0 = _mm_add_ps(c0,
+                        _mm_mul_ps(gk, _mm_add_ps(_mm_loadu_ps(centre_c + x - off), _mm_loadu_ps(centre_c + x + off))));
+        c1 = _mm_add_ps(
+            c1, _mm_mul_ps(gk, _mm_add_ps(_mm_loadu_ps(centre_c + x + 4 - off), _mm_loadu_ps(centre_c + x + 4 + off))));
+        h0 = _mm_add_ps(
+            h0, _mm_mul_ps(gk, _mm_add_ps(_mm_loadu_ps(centre_ch + x - off), _mm_loadu_ps(centre_ch + x + off))));
+        h1 = _mm_add_ps(h1, _mm_mul_ps(gk, _mm_add_ps(_mm_loadu_ps(centre_ch + x + 4 - off),
+                                                      _mm_loadu_ps(centre_ch + x + 4 + off))));
       }
+      _mm_storeu_ps(out_c + x, c0);
+      _mm_storeu_ps(out_c + x + 4, c1);
+      _mm_storeu_ps(out_ch + x, h0);
+      _mm_storeu_ps(out_ch + x + 4, h1);
     }
-    for (int k = 1; k < taps; ++k) {
-      const Scalar gk = g[k];
-      const Scalar* a = col_c + k * w;
-      const Scalar* b = col_ch + k * w;
-      for (std::ptrdiff_t x = 0; x < w; ++x) {
-        out_c[x] += gk * a[x];
-        out_ch[x] += gk * b[x];
-      }
+    return x;
+  }
+#endif
+
+  // The certainty-weighted inputs of one row; returns the invalid cells.
+  static long prepare(const Scalar* OFFROAD_RESTRICT h_row, const Scalar* OFFROAD_RESTRICT c_row,
+                      Scalar* OFFROAD_RESTRICT pc, Scalar* OFFROAD_RESTRICT pch, std::ptrdiff_t w) {
+    unsigned invalid = 0;  // 32-bit counters vectorize without widening
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      const Scalar h = h_row[ix];
+      const Scalar c = c_row[ix];
+      const bool finite_h = (h - h) == Scalar(0);  // false for NaN and +-Inf
+      const bool positive_c = c > Scalar(0);       // false for NaN
+      // Non-short-circuit & keeps the loop free of branches, so it vectorizes.
+      const bool valid = finite_h & positive_c;
+      pc[ix] = detail::bit_select(valid, c, Scalar(0));
+      pch[ix] = detail::bit_select(valid, c * h, Scalar(0));
+      invalid += static_cast<unsigned>(positive_c & !finite_h) + static_cast<unsigned>(c != c);
     }
+    return static_cast<long>(invalid);
+  }
+
+  // The output rule for one row (see the class comment); counts observed and filled cells.
+  static void finish(const Scalar* h_row, const Scalar* c_row, const Scalar* OFFROAD_RESTRICT support_row,
+                     const Scalar* OFFROAD_RESTRICT weighted_row, Scalar min_support, Scalar observed_min, Scalar* ho,
+                     Scalar* co, std::ptrdiff_t w, long& observed, long& filled) {
+    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+    const Scalar tiny = std::numeric_limits<Scalar>::min();
+    unsigned row_observed = 0;
+    unsigned row_filled = 0;
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      const Scalar h = h_row[ix];
+      const Scalar c = c_row[ix];
+      const Scalar support = support_row[ix];
+      const bool is_observed = ((h - h) == Scalar(0)) & (c > observed_min);
+      const bool is_filled = !is_observed & (support >= min_support);
+      const Scalar fill_h = weighted_row[ix] / std::max(support, tiny);
+      ho[ix] = detail::bit_select(is_observed, h, detail::bit_select(is_filled, fill_h, nan));
+      co[ix] = detail::bit_select(is_observed, c, detail::bit_select(is_filled, support, Scalar(0)));
+      row_observed += static_cast<unsigned>(is_observed);
+      row_filled += static_cast<unsigned>(is_filled);
+    }
+    observed += static_cast<long>(row_observed);
+    filled += static_cast<long>(row_filled);
   }
 
   NormalizedConvolutionParams params_;

@@ -8,6 +8,10 @@
 #include <cstring>
 #include <type_traits>
 
+/// Non-aliasing pointer qualifier for per-row kernels: with several input and output rows GCC gives
+/// up on runtime alias checks and leaves the loop scalar. Supported by GCC, Clang and MSVC.
+#define OFFROAD_RESTRICT __restrict
+
 namespace offroad::detail {
 
 template <typename Scalar>
