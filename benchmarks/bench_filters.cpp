@@ -82,7 +82,12 @@ void BM_TruncatedEdtSquared(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_TruncatedEdtSquared)->Name("TruncatedEDT/squared/512/obstacles:5%")->ArgName("r")->Arg(5)->Arg(15)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TruncatedEdtSquared)
+    ->Name("TruncatedEDT/squared/512/obstacles:5%")
+    ->ArgName("r")
+    ->Arg(5)
+    ->Arg(15)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_TruncatedEdtWithin(benchmark::State& state) {
   const auto m = random_sources(0.05);
@@ -95,7 +100,12 @@ void BM_TruncatedEdtWithin(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_TruncatedEdtWithin)->Name("TruncatedEDT/within/512/obstacles:5%")->ArgName("r")->Arg(5)->Arg(15)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TruncatedEdtWithin)
+    ->Name("TruncatedEDT/within/512/obstacles:5%")
+    ->ArgName("r")
+    ->Arg(5)
+    ->Arg(15)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_FullEdt(benchmark::State& state) {
   const auto m = random_sources(static_cast<double>(state.range(0)) / 100.0);
@@ -108,6 +118,11 @@ void BM_FullEdt(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_FullEdt)->Name("FelzenszwalbEDT/512")->ArgName("obstacles%")->Arg(5)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FullEdt)
+    ->Name("FelzenszwalbEDT/512")
+    ->ArgName("obstacles%")
+    ->Arg(5)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
