@@ -113,11 +113,11 @@ class CostMap {
     // Publish lethal as exactly kLethalCost (NaN from a cost function included).
     const std::ptrdiff_t n = w * height_;
     float* out = costs_.data();
-    unsigned long lethal = 0;
+    unsigned lethal = 0;  // 32-bit: vectorizes without widening
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       const bool bad = !(out[i] < kLethalCost);
       out[i] = detail::bit_select(bad, kLethalCost, out[i]);
-      lethal += static_cast<unsigned long>(bad);
+      lethal += static_cast<unsigned>(bad);
     }
     stats.lethal = static_cast<long>(lethal);
     return stats;

@@ -113,15 +113,16 @@ class Inflation {
       const float* c = costs.data();
       std::uint8_t* o = obstacle_.data();
       std::uint8_t* l = lethal_.data();
-      unsigned long obstacles = 0;
-      unsigned long lethal = 0;
+      // 32-bit counters (a grid has fewer than 2^31 cells): 64-bit ones cost a widening per cell.
+      unsigned obstacles = 0;
+      unsigned lethal = 0;
       for (std::ptrdiff_t i = 0; i < n; ++i) {
         const bool is_lethal_cell = !(c[i] < kLethalCost);
         const bool is_obstacle = !(c[i] < obstacle_min);
         o[i] = static_cast<std::uint8_t>(is_obstacle);
         l[i] = static_cast<std::uint8_t>(is_lethal_cell);
-        obstacles += static_cast<unsigned long>(is_obstacle);
-        lethal += static_cast<unsigned long>(is_lethal_cell);
+        obstacles += static_cast<unsigned>(is_obstacle);
+        lethal += static_cast<unsigned>(is_lethal_cell);
       }
       stats.obstacle_sources = static_cast<long>(obstacles);
       stats.lethal_sources = static_cast<long>(lethal);
@@ -134,34 +135,35 @@ class Inflation {
     } else {
       edt_.within(obstacle_, radius_cells_, near_obstacle_);
     }
-    const bool any_lethal = stats.lethal_sources > 0;
-    if (any_lethal) edt_.within(lethal_, radius_cells_, near_lethal_);
+    if (stats.lethal_sources > 0) {
+      edt_.within(lethal_, radius_cells_, near_lethal_);
+    } else {
+      near_lethal_.setZero();  // cheaper than a transform of an empty mask
+    }
 
+    // One pass over the costs: NaN -> lethal, obstacle floor (or decay), lethal disk.
     float* c = costs.data();
     const std::uint8_t* nl = near_lethal_.data();
+    unsigned lethal_after = 0;
     if (decay) {
       const std::int16_t* sq = squared_.data();
       const float* lut = decay_lut_.data();
       for (std::ptrdiff_t i = 0; i < n; ++i) {
-        const float cost = detail::bit_select(c[i] == c[i], c[i], kLethalCost);
-        c[i] = std::max(cost, lut[sq[i]]);
+        const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost), lut[sq[i]]);
+        c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
+        lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
       }
     } else {
       const std::uint8_t* no = near_obstacle_.data();
       const float inflated = params_.inflated_cost;
       for (std::ptrdiff_t i = 0; i < n; ++i) {
-        const float cost = detail::bit_select(c[i] == c[i], c[i], kLethalCost);
-        c[i] = std::max(cost, detail::bit_select(no[i] != 0, inflated, 0.0f));
+        const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost),
+                                    detail::bit_select(no[i] != 0, inflated, 0.0f));
+        c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
+        lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
       }
     }
-    if (any_lethal) {
-      unsigned long lethal_after = 0;
-      for (std::ptrdiff_t i = 0; i < n; ++i) {
-        c[i] = detail::bit_select(nl[i] != 0, kLethalCost, c[i]);
-        lethal_after += static_cast<unsigned long>(!(c[i] < kLethalCost));
-      }
-      stats.lethal = static_cast<long>(lethal_after);
-    }
+    stats.lethal = static_cast<long>(lethal_after);
     return stats;
   }
 
