@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <type_traits>
 
 #include "offroad/filters/gradient.hpp"
 #include "offroad_test_data.hpp"
@@ -22,7 +23,15 @@ using offroad::GridArray;
 template <typename Scalar>
 class GradientTest : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(GradientTest, Scalars);
+// Readable test names (float/double); a name generator also keeps clang's -Wpedantic quiet about
+// the macro's empty variadic argument.
+struct ScalarNames {
+  template <typename T>
+  static std::string GetName(int) {
+    return std::is_same_v<T, float> ? "float" : "double";
+  }
+};
+TYPED_TEST_SUITE(GradientTest, Scalars, ScalarNames);
 
 template <typename Scalar>
 double tolerance() {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "offroad/filters/normalized_convolution.hpp"
@@ -85,7 +86,15 @@ bool same_bits(Scalar a, Scalar b) {
 template <typename Scalar>
 class NormalizedConvolutionTest : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(NormalizedConvolutionTest, Scalars);
+// Readable test names (float/double); a name generator also keeps clang's -Wpedantic quiet about
+// the macro's empty variadic argument.
+struct ScalarNames {
+  template <typename T>
+  static std::string GetName(int) {
+    return std::is_same_v<T, float> ? "float" : "double";
+  }
+};
+TYPED_TEST_SUITE(NormalizedConvolutionTest, Scalars, ScalarNames);
 
 TYPED_TEST(NormalizedConvolutionTest, MatchesDirect2DReferenceOnRandomMaps) {
   using Scalar = TypeParam;

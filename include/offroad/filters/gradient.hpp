@@ -46,8 +46,9 @@ class Gradient {
     params_.validate();
     require(width > 0 && height > 0, "width/height", "must be > 0");
     const auto w = static_cast<std::size_t>(width);
-    nan_row_.assign(w, std::numeric_limits<Scalar>::quiet_NaN());
-    padded_.assign(w + 2, std::numeric_limits<Scalar>::quiet_NaN());
+    // Three rolling rows (below, current, above) of zeroed heights and known flags, padded by one
+    // unknown cell each side; a fourth all-unknown row stands for the outside of the grid.
+    for (auto& b : rows_) b.assign(2 * (w + 2), Scalar(0));
   }
 
   const GradientParams& params() const { return params_; }
@@ -62,38 +63,58 @@ class Gradient {
     resize(grad_y);
     const std::ptrdiff_t w = width_;
     const Scalar inv_res = static_cast<Scalar>(1.0 / params_.resolution_m);
+    // Row buffers: [0, w + 2) zeroed heights, [w + 2, 2 (w + 2)) known flags (1 or 0), cell ix at
+    // offset ix + 1.
+    Scalar* below = rows_[0].data();
+    Scalar* cur = rows_[1].data();
+    Scalar* above = rows_[2].data();
+    const Scalar* outside = rows_[3].data();
+    prepare(height.data(), cur + 1, cur + w + 3, w);
     long known = 0;
     for (int iy = 0; iy < height_; ++iy) {
-      const Scalar* cur = height.data() + iy * w;
-      const Scalar* below = iy > 0 ? height.data() + (iy - 1) * w : nan_row_.data();
-      const Scalar* above = iy + 1 < height_ ? height.data() + (iy + 1) * w : nan_row_.data();
-      // The row with an unknown cell on each side, so the x differences need no edge case.
-      Scalar* p = padded_.data() + 1;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) p[ix] = cur[ix];
+      if (iy + 1 < height_) prepare(height.data() + (iy + 1) * w, above + 1, above + w + 3, w);
+      const Scalar* b = iy > 0 ? below : outside;
+      const Scalar* a = iy + 1 < height_ ? above : outside;
       Scalar* s_out = slope.data() + iy * w;
-      Scalar* x_out = grad_x.data() + iy * w;
-      Scalar* y_out = grad_y.data() + iy * w;
-      const long row_known = row(p, below, above, inv_res, s_out, x_out, y_out, w);
-      known += row_known;
+      known += row(height.data() + iy * w, cur + 1, cur + w + 3, b + 1, b + w + 3, a + 1, a + w + 3, inv_res, s_out,
+                   grad_x.data() + iy * w, grad_y.data() + iy * w, w);
       // std::sqrt in the loop above would keep it scalar (errno handling under the default
       // -fmath-errno); Eigen's packet sqrt does not set errno.
       Eigen::Map<Eigen::Array<Scalar, Eigen::Dynamic, 1>> s_row(s_out, w);
       s_row = s_row.sqrt();
+      Scalar* done = below;
+      below = cur;
+      cur = above;
+      above = done;
     }
     return known;
   }
 
  private:
-  // One row; writes squared slope into s_out (sqrt taken afterwards). Returns the known cells.
-  static long row(const Scalar* OFFROAD_RESTRICT p, const Scalar* OFFROAD_RESTRICT below,
-                  const Scalar* OFFROAD_RESTRICT above, Scalar inv_res, Scalar* OFFROAD_RESTRICT s_out,
+  // z = h where h is finite, else 0; k = 1 where h is finite, else 0.
+  static void prepare(const Scalar* OFFROAD_RESTRICT h, Scalar* OFFROAD_RESTRICT z, Scalar* OFFROAD_RESTRICT k,
+                      std::ptrdiff_t w) {
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      const bool known = (h[ix] - h[ix]) == Scalar(0);
+      z[ix] = detail::bit_select(known, h[ix], Scalar(0));
+      k[ix] = detail::bit_select(known, Scalar(1), Scalar(0));
+    }
+  }
+
+  // One row; writes the squared slope into s_out (sqrt taken afterwards). Returns the known cells.
+  static long row(const Scalar* OFFROAD_RESTRICT h, const Scalar* OFFROAD_RESTRICT zc,
+                  const Scalar* OFFROAD_RESTRICT kc, const Scalar* OFFROAD_RESTRICT zb,
+                  const Scalar* OFFROAD_RESTRICT kb, const Scalar* OFFROAD_RESTRICT za,
+                  const Scalar* OFFROAD_RESTRICT ka, Scalar inv_res, Scalar* OFFROAD_RESTRICT s_out,
                   Scalar* OFFROAD_RESTRICT x_out, Scalar* OFFROAD_RESTRICT y_out, std::ptrdiff_t w) {
+    const Scalar half = Scalar(0.5) * inv_res;
     // A 32-bit counter: widening a 64-bit one costs a quarter of the loop.
     unsigned known = 0;
     for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
-      const Scalar c = p[ix];
-      const Scalar gx = axis(p[ix - 1], c, p[ix + 1], inv_res);
-      const Scalar gy = axis(below[ix], c, above[ix], inv_res);
+      const Scalar c = h[ix];
+      const Scalar unknown_centre = c - c;  // 0, or NaN for a NaN/Inf centre
+      const Scalar gx = axis(zc[ix - 1], kc[ix - 1], c, zc[ix + 1], kc[ix + 1], inv_res, half) + unknown_centre;
+      const Scalar gy = axis(zb[ix], kb[ix], c, za[ix], ka[ix], inv_res, half) + unknown_centre;
       const Scalar s2 = gx * gx + gy * gy;
       x_out[ix] = gx;
       y_out[ix] = gy;
@@ -103,18 +124,14 @@ class Gradient {
     return static_cast<long>(known);
   }
 
-  // One axis, branch-free: an unknown neighbour is replaced by the centre (so its difference is
-  // 0) and the factor halves when both are known; (c - c) turns an unknown centre into NaN, and a
-  // cell with no known neighbour gets NaN. Selects instead of a division: divisions dominated.
-  static Scalar axis(Scalar minus, Scalar c, Scalar plus, Scalar inv_res) {
-    const bool known_minus = (minus - minus) == Scalar(0);
-    const bool known_plus = (plus - plus) == Scalar(0);
-    const Scalar hm = detail::bit_select(known_minus, minus, c);
-    const Scalar hp = detail::bit_select(known_plus, plus, c);
-    const Scalar factor = detail::bit_select(known_minus & known_plus, Scalar(0.5) * inv_res, inv_res);
-    const Scalar none =
-        detail::bit_select(known_minus | known_plus, Scalar(0), std::numeric_limits<Scalar>::quiet_NaN());
-    return (hp - hm) * factor + (c - c) + none;
+  // One axis, branch-free, from zeroed heights z and known flags k of the two neighbours: an
+  // unknown neighbour stands for the centre, h+ - h- = z+ - z- + (k- - k+) c; the factor halves
+  // when both are known; a cell with no known neighbour gets NaN. No division: it dominated.
+  static Scalar axis(Scalar zm, Scalar km, Scalar c, Scalar zp, Scalar kp, Scalar inv_res, Scalar half) {
+    const Scalar diff = (zp - zm) + (km - kp) * c;
+    const Scalar factor = inv_res - half * (km * kp);
+    const Scalar none = detail::bit_select((km + kp) == Scalar(0), std::numeric_limits<Scalar>::quiet_NaN(), Scalar(0));
+    return diff * factor + none;
   }
 
   void resize(Grid& grid) const {
@@ -124,8 +141,7 @@ class Gradient {
   GradientParams params_;
   int width_;
   int height_;
-  std::vector<Scalar> nan_row_;
-  std::vector<Scalar> padded_;
+  std::vector<Scalar> rows_[4];
 };
 
 using Gradientf = Gradient<float>;
