@@ -90,21 +90,9 @@ class CostMap {
     const bool has_obstacle = layers.obstacle.data() != nullptr;
     const std::ptrdiff_t w = width_;
     for (int iy = 0; iy < height_; ++iy) {
-      const float* h = layers.height.row(iy);
-      const float* c = layers.certainty.row(iy);
-      const float* s = layers.slope.row(iy);
-      const float* step = has_step ? layers.step_height.row(iy) : nan_row_.data();
-      const std::uint8_t* obstacle = has_obstacle ? layers.obstacle.row(iy) : zero_row_.data();
-      float* out = costs_.data() + iy * w;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
-        CostCell cell;
-        cell.height_m = h[ix];
-        cell.certainty = c[ix];
-        cell.slope = s[ix];
-        cell.step_height_m = step[ix];
-        cell.obstacle = obstacle[ix] != 0;
-        out[ix] = static_cast<float>(cost_fn_(cell));
-      }
+      compose_row(layers.height.row(iy), layers.certainty.row(iy), layers.slope.row(iy),
+                  has_step ? layers.step_height.row(iy) : nan_row_.data(),
+                  has_obstacle ? layers.obstacle.row(iy) : zero_row_.data(), costs_.data() + iy * w, w);
     }
     CostMapStats stats;
     if (params_.inflate) {
@@ -131,6 +119,21 @@ class CostMap {
   CostView view() const { return CostView(costs_, geometry_); }
 
  private:
+  // Non-aliasing rows let the compiler vectorize a branch-free cost function (DefaultCost is).
+  void compose_row(const float* OFFROAD_RESTRICT h, const float* OFFROAD_RESTRICT c, const float* OFFROAD_RESTRICT s,
+                   const float* OFFROAD_RESTRICT step, const std::uint8_t* OFFROAD_RESTRICT obstacle,
+                   float* OFFROAD_RESTRICT out, std::ptrdiff_t w) const {
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      CostCell cell;
+      cell.height_m = h[ix];
+      cell.certainty = c[ix];
+      cell.slope = s[ix];
+      cell.step_height_m = step[ix];
+      cell.obstacle = obstacle[ix] != 0;
+      out[ix] = static_cast<float>(cost_fn_(cell));
+    }
+  }
+
   void check(const CostLayers& layers) const {
     const auto fits = [this](const auto& view) {
       return view.data() != nullptr && view.width() == width_ && view.height() == height_;

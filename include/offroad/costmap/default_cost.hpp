@@ -9,6 +9,7 @@
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/filters/detail/bit_select.hpp"
 
 namespace offroad {
 
@@ -64,13 +65,18 @@ class DefaultCost {
   const DefaultCostParams& params() const { return p_; }
 
   float operator()(const CostCell& cell) const {
-    if (cell.step_height_m > p_.lethal_step_height_m) return kLethalCost;
-    if (cell.obstacle || cell.step_height_m > p_.obstacle_step_height_m) return p_.obstacle_cost;
-    const bool known = std::isfinite(cell.height_m) && std::isfinite(cell.slope);
-    if (!known) return p_.unknown_cost;
-    // Argument order makes a NaN certainty count as 0.
-    const float certainty = std::min(1.0f, std::max(0.0f, cell.certainty));
-    return p_.slope_weight * cell.slope + p_.uncertainty_weight * (1.0f - certainty);
+    // Written as masks and selects, not early returns, so that CostMap's per-cell loop vectorizes
+    // (design.md §3: a float ?: does not). Same result as the cascade in the class comment.
+    const float step = cell.step_height_m;
+    const bool lethal = step > p_.lethal_step_height_m;
+    const bool obstacle = cell.obstacle | (step > p_.obstacle_step_height_m);
+    const bool known = ((cell.height_m - cell.height_m) == 0.0f) & ((cell.slope - cell.slope) == 0.0f);
+    // Clamp to [0, 1], NaN -> 0 (selects: std::min/max against a constant stay scalar).
+    const float positive = detail::bit_select(cell.certainty > 0.0f, cell.certainty, 0.0f);
+    const float certainty = detail::bit_select(positive < 1.0f, positive, 1.0f);
+    const float terrain = p_.slope_weight * cell.slope + p_.uncertainty_weight * (1.0f - certainty);
+    const float base = detail::bit_select(known, terrain, p_.unknown_cost);
+    return detail::bit_select(lethal, kLethalCost, detail::bit_select(obstacle, p_.obstacle_cost, base));
   }
 
  private:
