@@ -65,12 +65,12 @@ class TruncatedDistanceTransform {
     column_pass(sources);
     const std::ptrdiff_t w = width_;
     const int r = radius_;
-    const std::int16_t far2 = far_value();
     for (int iy = 0; iy < height_; ++iy) {
       const std::uint8_t* g = column_.data() + iy * w;
       std::int16_t* p = row16_.data() + r;
       for (std::ptrdiff_t ix = 0; ix < w; ++ix) p[ix] = static_cast<std::int16_t>(g[ix] * g[ix]);
       std::int16_t* o = out.data() + iy * w;
+      // The k = 0 term is at most (R + 1)^2, so the result never exceeds it: no final clamp.
       for (std::ptrdiff_t ix = 0; ix < w; ++ix) o[ix] = p[ix];
       for (int k = 1; k <= r; ++k) {
         const auto kk = static_cast<std::int16_t>(k * k);
@@ -80,7 +80,6 @@ class TruncatedDistanceTransform {
           o[ix] = std::min(o[ix], static_cast<std::int16_t>(std::min(a[ix], b[ix]) + kk));
         }
       }
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) o[ix] = std::min(o[ix], far2);
     }
   }
 
