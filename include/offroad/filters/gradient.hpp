@@ -107,14 +107,13 @@ class Gradient {
                   const Scalar* OFFROAD_RESTRICT kb, const Scalar* OFFROAD_RESTRICT za,
                   const Scalar* OFFROAD_RESTRICT ka, Scalar inv_res, Scalar* OFFROAD_RESTRICT s_out,
                   Scalar* OFFROAD_RESTRICT x_out, Scalar* OFFROAD_RESTRICT y_out, std::ptrdiff_t w) {
-    const Scalar half = Scalar(0.5) * inv_res;
     // A 32-bit counter: widening a 64-bit one costs a quarter of the loop.
     unsigned known = 0;
     for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
       const Scalar c = h[ix];
       const Scalar unknown_centre = c - c;  // 0, or NaN for a NaN/Inf centre
-      const Scalar gx = axis(zc[ix - 1], kc[ix - 1], c, zc[ix + 1], kc[ix + 1], inv_res, half) + unknown_centre;
-      const Scalar gy = axis(zb[ix], kb[ix], c, za[ix], ka[ix], inv_res, half) + unknown_centre;
+      const Scalar gx = axis(zc[ix - 1], kc[ix - 1], c, zc[ix + 1], kc[ix + 1], inv_res) + unknown_centre;
+      const Scalar gy = axis(zb[ix], kb[ix], c, za[ix], ka[ix], inv_res) + unknown_centre;
       const Scalar s2 = gx * gx + gy * gy;
       x_out[ix] = gx;
       y_out[ix] = gy;
@@ -125,13 +124,11 @@ class Gradient {
   }
 
   // One axis, branch-free, from zeroed heights z and known flags k of the two neighbours: an
-  // unknown neighbour stands for the centre, h+ - h- = z+ - z- + (k- - k+) c; the factor halves
-  // when both are known; a cell with no known neighbour gets NaN. No division: it dominated.
-  static Scalar axis(Scalar zm, Scalar km, Scalar c, Scalar zp, Scalar kp, Scalar inv_res, Scalar half) {
-    const Scalar diff = (zp - zm) + (km - kp) * c;
-    const Scalar factor = inv_res - half * (km * kp);
-    const Scalar none = detail::bit_select((km + kp) == Scalar(0), std::numeric_limits<Scalar>::quiet_NaN(), Scalar(0));
-    return diff * factor + none;
+  // unknown neighbour stands for the centre, h+ - h- = z+ - z- + (k- - k+) c, divided by the
+  // number of known neighbours (times res); with none, 0 / 0 gives the NaN. Measured: the division
+  // is cheaper than selecting a factor and a NaN.
+  static Scalar axis(Scalar zm, Scalar km, Scalar c, Scalar zp, Scalar kp, Scalar inv_res) {
+    return ((zp - zm) + (km - kp) * c) * inv_res / (km + kp);
   }
 
   void resize(Grid& grid) const {
