@@ -6,7 +6,9 @@ add_executable(offroad_benchmarks
   bench_io.cpp
   bench_sampler.cpp
   bench_mapping.cpp
-  bench_astar.cpp)
+  bench_astar.cpp
+  bench_filters.cpp
+  bench_costmap.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
 
