@@ -9,4 +9,6 @@
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
+#include "offroad/estimation/ekf.hpp"
+#include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/version.hpp"
