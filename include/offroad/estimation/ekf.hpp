@@ -272,13 +272,17 @@ class EKF {
     x_.noalias() += K * y;
     detail::wrap_components<kStateAngleMask>(x_);
 
-    // Joseph form: P = (I - K H) P (I - K H)ᵀ + K R Kᵀ.
-    Covariance IKH = Covariance::Identity();
-    IKH.noalias() -= K * H;
-    Covariance IKHP;
-    IKHP.noalias() = IKH * P_;
+    // Joseph form: P = (I - K H) P (I - K H)ᵀ + K R Kᵀ, a congruence of P plus a PSD term, so it
+    // stays positive semi-definite for any K (unlike P - K H P). Both products are evaluated
+    // through the rank-M structure of K H, O(N² M) instead of O(N³):
+    // A = (I - K H) P = P - K (P Hᵀ)ᵀ, then A (I - K H)ᵀ = A - (A Hᵀ) Kᵀ.
+    Covariance A = P_;
+    A.noalias() -= K * PHt.transpose();
+    Eigen::Matrix<Scalar, kStateSize, M> AHt;
+    AHt.noalias() = A * H.transpose();
     const Eigen::Matrix<Scalar, kStateSize, M> KR = K * R;
-    P_.noalias() = IKHP * IKH.transpose();
+    P_ = A;
+    P_.noalias() -= AHt * K.transpose();
     P_.noalias() += KR * K.transpose();
     condition_covariance();
     return count(result, MeasurementStatus::kAccepted);
