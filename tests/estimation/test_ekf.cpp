@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <random>
 #include <string>
+#include <type_traits>
 
 #include "offroad/estimation/ekf.hpp"
 #include "offroad_test_data.hpp"
@@ -174,7 +175,13 @@ void compare_with_linear_kf(std::uint64_t seed, typename Model::Scalar state_tol
 template <typename S>
 class EkfLinear : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(EkfLinear, Scalars);
+struct ScalarName {
+  template <typename T>
+  static std::string GetName(int) {
+    return std::is_same_v<T, float> ? "float" : "double";
+  }
+};
+TYPED_TEST_SUITE(EkfLinear, Scalars, ScalarName);
 
 TYPED_TEST(EkfLinear, MatchesLinearKalmanFilterWithAnalyticJacobians) {
   constexpr std::uint64_t seed = 20261213;
@@ -184,13 +191,13 @@ TYPED_TEST(EkfLinear, MatchesLinearKalmanFilterWithAnalyticJacobians) {
   compare_with_linear_kf<LinearCvModel<TypeParam>>(seed, Tolerance<TypeParam>::kState, Tolerance<TypeParam>::kCov);
 }
 
-TEST(EkfLinear, MatchesLinearKalmanFilterWithNumericalJacobians) {
+TEST(EkfLinearNumerical, MatchesLinearKalmanFilterWithNumericalJacobians) {
   constexpr std::uint64_t seed = 77;
   OFFROAD_PRINT_SEED(seed);
   compare_with_linear_kf<LinearCvModelNumerical<double>>(seed, 1e-7, 1e-7);
 }
 
-TEST(EkfLinear, NumericalJacobianOfALinearModelIsItsMatrix) {
+TEST(EkfLinearNumerical, NumericalJacobianOfALinearModelIsItsMatrix) {
   EKF<LinearCvModelNumerical<double>> ekf;
   Eigen::Matrix4d F;
   ekf.transition_jacobian(Eigen::Vector4d(3, -4, 1, 2), Eigen::Vector2d(0.5, -1), 0.1, F);
