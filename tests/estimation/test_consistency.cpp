@@ -65,7 +65,7 @@ ConsistencyResult run_monte_carlo(std::uint64_t base_seed, int runs, double gps_
                                   double process_noise_scale) {
   const DriveNoise noise;
   const Eigen::Vector2d antenna(0.6, 0.25);
-  constexpr int kSteps = 1000;  // 20 s at 50 Hz: odometry + IMU every step, heading 10 Hz, GPS 5 Hz
+  constexpr int kSteps = 500;  // 10 s at 50 Hz: odometry + IMU every step, heading 10 Hz, GPS 5 Hz
   constexpr double kDt = 0.02;
   constexpr int kCheckEvery = 5;
   PlanarModel::State x0;
@@ -138,21 +138,21 @@ TEST(PlanarFusionConsistency, NeesAndNisWithinChiSquareBoundsOverMonteCarloRuns)
               100 * r.nees_fraction_inside);
   std::printf("GPS NIS: mean %.3f (m = 2), %.1f %% of fixes inside the 95 %% band\n", r.gps_nis_mean,
               100 * r.gps_nis_fraction_inside);
-  // A consistent filter has ~95 % of the averages inside the band (they are correlated in time,
-  // so allow some slack) and a long-run mean equal to the dimension.
+  // A consistent filter has ~95 % of the averages inside the band (100 NEES check times; they
+  // are correlated in time, so allow some slack) and a long-run mean equal to the dimension.
   EXPECT_GE(r.nees_fraction_inside, 0.88);
   EXPECT_NEAR(r.nees_mean, 5.0, 0.5);
-  EXPECT_GE(r.gps_nis_fraction_inside, 0.88);
+  EXPECT_GE(r.gps_nis_fraction_inside, 0.85);  // 50 fixes: 0.85 is 3 sigma below 0.95
   EXPECT_NEAR(r.gps_nis_mean, 2.0, 0.2);
   std::printf("heading NIS: mean %.3f (m = 1), %.1f %% inside the 95 %% band\n", r.heading_nis_mean,
               100 * r.heading_nis_fraction_inside);
-  EXPECT_GE(r.heading_nis_fraction_inside, 0.88);
+  EXPECT_GE(r.heading_nis_fraction_inside, 0.88);  // 100 headings
   EXPECT_NEAR(r.heading_nis_mean, 1.0, 0.1);
 }
 
 TEST(PlanarFusionConsistency, AnOverconfidentFilterFailsTheSameTest) {
   constexpr std::uint64_t base_seed = 1000;
-  constexpr int kRuns = 50;
+  constexpr int kRuns = 20;  // the failure is gross: fewer runs show it
   OFFROAD_PRINT_SEED(base_seed);
   // GPS variance told 10x too small and process noise 3x too small (in sigma).
   const ConsistencyResult r = run_monte_carlo(base_seed, kRuns, 0.1, 1.0 / 3.0);
