@@ -385,6 +385,7 @@ class PlanarFusion {
     return at(i).t_s;
   }
   const PlanarFusionParams& params() const { return params_; }
+  /// The underlying EKF (its counters include every replayed update; count() does not).
   const Filter& filter() const { return ekf_; }
 
  private:
