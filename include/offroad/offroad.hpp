@@ -30,4 +30,6 @@
 #include "offroad/filters/distance_transform.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"
+#include "offroad/estimation/ekf.hpp"
+#include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/version.hpp"
