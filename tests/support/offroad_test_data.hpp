@@ -34,5 +34,5 @@ inline std::filesystem::path data_file(const std::string& relative) {
 
 /// Records the seed of a randomized test in its output, so a failure can be replayed.
 #define OFFROAD_PRINT_SEED(seed)                \
-  RecordProperty("seed", std::to_string(seed)); \
+  ::testing::Test::RecordProperty("seed", std::to_string(seed)); \
   std::printf("[ seed     ] %llu\n", static_cast<unsigned long long>(seed))
