@@ -12,10 +12,6 @@
 
 namespace {
 
-// OFFROAD_PRINT_SEED calls RecordProperty unqualified, which a typed test's dependent base class
-// hides; this forwards to it.
-void RecordProperty(const std::string& key, const std::string& value) { ::testing::Test::RecordProperty(key, value); }
-
 using offroad::Gradient;
 using offroad::GradientParams;
 using offroad::GridArray;

@@ -15,10 +15,6 @@
 
 namespace {
 
-// OFFROAD_PRINT_SEED calls RecordProperty unqualified, which a typed test's dependent base class
-// hides; this forwards to it.
-void RecordProperty(const std::string& key, const std::string& value) { ::testing::Test::RecordProperty(key, value); }
-
 using offroad::GridArray;
 using offroad::NormalizedConvolution;
 using offroad::NormalizedConvolutionParams;
