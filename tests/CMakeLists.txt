@@ -18,3 +18,5 @@ function(offroad_add_test folder)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(hardware)
+add_subdirectory(sim)

@@ -1,0 +1,172 @@
+#pragma once
+/// \file
+/// A spinning multi-beam lidar ray-cast into a TerrainWorld: by default the Velodyne VLP-32C with
+/// its 32 calibrated beam angles and azimuth offsets, 0.2 deg steps (1800 firings x 32 = 57,600
+/// rays per revolution), Gaussian range noise and the sensor's 4 mm range quantum.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "offroad/core/error.hpp"
+#include "offroad/core/math.hpp"
+#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/sim/sim_random.hpp"
+#include "offroad/sim/terrain_world.hpp"
+
+namespace offroad::sim {
+
+/// Parameters of LidarSimulator; the defaults are the VLP-32C of hardware/warthog_vlp32c.hpp.
+struct LidarSimulatorParams {
+  /// Vertical angle of each beam (radians, up positive), in firing order.
+  std::vector<double> elevation_rad{hardware::kVlp32c.elevation_rad.begin(), hardware::kVlp32c.elevation_rad.end()};
+  /// Azimuth offset of each beam, added to the sweep angle (radians, counter-clockwise).
+  std::vector<double> azimuth_offset_rad{hardware::kVlp32c.azimuth_offset_rad.begin(),
+                                         hardware::kVlp32c.azimuth_offset_rad.end()};
+  /// Sweep step between firings; 360 / azimuth_step_deg firings per revolution.
+  double azimuth_step_deg = hardware::kVlp32c.azimuth_step_deg;
+  double rotation_rate_hz = hardware::kVlp32c.rotation_rate_hz;
+  double min_range_m = hardware::kVlp32c.min_range_m;
+  double max_range_m = hardware::kVlp32c.max_range_m;
+  /// Standard deviation of the Gaussian range noise (datasheet +/- 3 cm read as 2 sigma).
+  double range_noise_stddev_m = 0.5 * hardware::kVlp32c.range_accuracy_m;
+  /// Ranges are rounded to multiples of this (0: no quantisation).
+  double range_resolution_m = hardware::kVlp32c.distance_resolution_m;
+  std::uint64_t seed = 1;
+
+  void validate() const {
+    require(!elevation_rad.empty(), "elevation_rad", "needs at least one beam");
+    require(azimuth_offset_rad.size() == elevation_rad.size(), "azimuth_offset_rad",
+            "needs one offset per beam (same size as elevation_rad)");
+    for (double e : elevation_rad) {
+      require(std::isfinite(e) && std::abs(e) < 0.5 * kPi<double>, "elevation_rad", "must be in (-pi/2, pi/2)");
+    }
+    for (double a : azimuth_offset_rad) require(std::isfinite(a), "azimuth_offset_rad", "must be finite");
+    require(azimuth_step_deg > 0.0 && azimuth_step_deg <= 90.0, "azimuth_step_deg", "must be in (0, 90]");
+    require(rotation_rate_hz > 0.0 && std::isfinite(rotation_rate_hz), "rotation_rate_hz", "must be > 0");
+    require(min_range_m >= 0.0, "min_range_m", "must be >= 0");
+    require(max_range_m > min_range_m && std::isfinite(max_range_m), "max_range_m", "must be finite and > min_range_m");
+    require(range_noise_stddev_m >= 0.0 && std::isfinite(range_noise_stddev_m), "range_noise_stddev_m", "must be >= 0");
+    require(range_resolution_m >= 0.0 && std::isfinite(range_resolution_m), "range_resolution_m", "must be >= 0");
+  }
+};
+
+/// What one revolution produced.
+struct LidarScanStats {
+  int rays = 0;
+  /// Points written.
+  int returns = 0;
+  /// Rays with nothing within max_range_m (or leaving the world).
+  int misses = 0;
+  /// Hits nearer than min_range_m after noise, dropped as the sensor drops them.
+  int too_close = 0;
+};
+
+/// Ray-casting lidar. Not thread-safe (it owns its noise generator); use one per thread.
+class LidarSimulator {
+ public:
+  explicit LidarSimulator(const LidarSimulatorParams& params = {}) : params_(params), rng_(params.seed) {
+    params_.validate();
+    columns_ = static_cast<int>(std::lround(360.0 / params_.azimuth_step_deg));
+    require(columns_ >= 1, "azimuth_step_deg", "gives no firing per revolution");
+    beams_.reserve(params_.elevation_rad.size());
+    for (std::size_t b = 0; b < params_.elevation_rad.size(); ++b) {
+      const double e = params_.elevation_rad[b], a = params_.azimuth_offset_rad[b];
+      beams_.emplace_back(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+    }
+  }
+
+  const LidarSimulatorParams& params() const { return params_; }
+  int beams() const { return static_cast<int>(beams_.size()); }
+  int columns() const { return columns_; }
+  int rays_per_revolution() const { return columns_ * beams(); }
+  double revolution_time_s() const { return 1.0 / params_.rotation_rate_hz; }
+  /// Restarts the noise sequence.
+  void reseed(std::uint64_t seed) { rng_.reseed(seed); }
+
+  /// One revolution from a fixed pose. `points` is cleared and receives the returns in the sensor
+  /// frame, firing by firing (beams in firing order); it allocates only while its capacity grows.
+  LidarScanStats scan(const TerrainWorld& world, const Eigen::Isometry3d& world_from_sensor,
+                      std::vector<Eigen::Vector3f>& points) {
+    return sweep(world, world_from_sensor, world_from_sensor, false, points);
+  }
+
+  /// One revolution while the sensor moves from `start` (first firing) to `end` (one revolution
+  /// later): firing k uses the pose interpolated at k / columns (linear position, slerped
+  /// rotation) and its points are in the sensor frame of that moment, as a driver that does not
+  /// de-skew delivers them.
+  LidarScanStats scan(const TerrainWorld& world, const Eigen::Isometry3d& start, const Eigen::Isometry3d& end,
+                      std::vector<Eigen::Vector3f>& points) {
+    return sweep(world, start, end, true, points);
+  }
+
+  /// The noiseless range of one ray (world frame, unit direction), nullopt for no return.
+  std::optional<double> cast(const TerrainWorld& world, const Eigen::Vector3d& origin,
+                             const Eigen::Vector3d& direction) const {
+    return world.intersect(origin, direction, params_.max_range_m);
+  }
+
+  /// Direction of beam `beam` at firing `column`, in the sensor frame (unit vector).
+  Eigen::Vector3d beam_direction(int beam, int column) const {
+    const double a = sweep_angle(column);
+    const Eigen::Vector3d& d = beams_[static_cast<std::size_t>(beam)];
+    return {std::cos(a) * d.x() - std::sin(a) * d.y(), std::sin(a) * d.x() + std::cos(a) * d.y(), d.z()};
+  }
+
+ private:
+  double sweep_angle(int column) const { return deg_to_rad(params_.azimuth_step_deg) * column; }
+
+  LidarScanStats sweep(const TerrainWorld& world, const Eigen::Isometry3d& start, const Eigen::Isometry3d& end,
+                       bool moving, std::vector<Eigen::Vector3f>& points) {
+    points.clear();
+    if (points.capacity() < static_cast<std::size_t>(rays_per_revolution())) {
+      points.reserve(static_cast<std::size_t>(rays_per_revolution()));
+    }
+    LidarScanStats stats;
+    const Eigen::Quaterniond q_start(start.rotation()), q_end(end.rotation());
+    Eigen::Matrix3d rotation = start.rotation();
+    Eigen::Vector3d origin = start.translation();
+    const double sigma = params_.range_noise_stddev_m, quantum = params_.range_resolution_m;
+    for (int c = 0; c < columns_; ++c) {
+      if (moving) {
+        const double f = static_cast<double>(c) / columns_;
+        rotation = q_start.slerp(f, q_end).toRotationMatrix();
+        origin = (1.0 - f) * start.translation() + f * end.translation();
+      }
+      const double a = sweep_angle(c), ca = std::cos(a), sa = std::sin(a);
+      for (const Eigen::Vector3d& beam : beams_) {
+        const Eigen::Vector3d d_sensor(ca * beam.x() - sa * beam.y(), sa * beam.x() + ca * beam.y(), beam.z());
+        const Eigen::Vector3d d_world = rotation * d_sensor;
+        ++stats.rays;
+        const auto hit = world.intersect(origin, d_world, params_.max_range_m);
+        if (!hit) {
+          ++stats.misses;
+          continue;
+        }
+        double range = *hit + rng_.gaussian(sigma);
+        if (quantum > 0.0) range = quantum * std::round(range / quantum);
+        if (range < params_.min_range_m) {
+          ++stats.too_close;
+          continue;
+        }
+        if (range > params_.max_range_m) {
+          ++stats.misses;
+          continue;
+        }
+        points.emplace_back((d_sensor * range).cast<float>());
+        ++stats.returns;
+      }
+    }
+    return stats;
+  }
+
+  LidarSimulatorParams params_;
+  SimRandom rng_;
+  int columns_ = 0;
+  std::vector<Eigen::Vector3d> beams_;
+};
+
+}  // namespace offroad::sim

@@ -1,0 +1,1 @@
+offroad_add_test(hardware test_warthog_vlp32c.cpp)

@@ -1,0 +1,1 @@
+offroad_add_test(sim test_terrain_world.cpp)
