@@ -1,1 +1,1 @@
-offroad_add_test(sim test_terrain_world.cpp)
+offroad_add_test(sim test_terrain_world.cpp test_lidar_simulator.cpp test_vehicle_simulator.cpp test_scenarios.cpp)

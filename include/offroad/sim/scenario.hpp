@@ -252,7 +252,7 @@ inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
   return detail::finish("trail", params, std::move(world), route, layout.obstacles());
 }
 
-/// `forest`: dense trunks (one per ~7 m^2) between start and goal (40 m). The clear route
+/// `forest`: dense trunks (about one per 6 m^2 over 40 x 60 m) between start and goal (40 m). The clear route
 /// zig-zags +/- 3-5 m every 8 m, trees stand on the straight line wherever the corridor allows and
 /// at the inside of every bend, so a controller that cuts corners hits them.
 inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
@@ -286,8 +286,10 @@ inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
   }
   // The straight line, then the fill.
   for (double x = 3.0; x < 38.0; x += 1.5) trunk(x, rng.uniform(-0.2, 0.2), 0.6);
-  for (int i = 0, placed = 0; i < 6000 && placed < 170; ++i) {
-    placed += trunk(rng.uniform(2.0, 40.0), rng.uniform(-14.0, 14.0), 1.3);
+  // Wide enough (+/- 30 m) that going around the forest is no shortcut: a 51 m local map sees
+  // trees in every direction.
+  for (int i = 0, placed = 0; i < 20000 && placed < 420; ++i) {
+    placed += trunk(rng.uniform(2.0, 42.0), rng.uniform(-30.0, 30.0), 1.3);
   }
   return detail::finish("forest", params, std::move(world), route, layout.obstacles());
 }

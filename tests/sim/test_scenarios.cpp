@@ -1,0 +1,202 @@
+// The scenarios: a collision-free route exists (grid BFS on the clearance field, independent of
+// how the layout was built), the corridor is two vehicle widths wide, the features each test
+// needs are there (cones on the straight line, a ~50 m trail, a blocked line in the forest, a
+// steep mound on the hills' line), and layouts are determined by the seed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/sim/scenario.hpp"
+#include "offroad_test_data.hpp"
+
+namespace {
+
+using offroad::hardware::kWarthog;
+using offroad::sim::Scenario;
+
+// 4-connected BFS over a grid of `cell` metres covering the world: a cell is free when its
+// centre has clearance >= `min_clearance` and slope <= `max_slope`. True when start and goal
+// cells are connected.
+bool connected(const Scenario& s, double cell, double min_clearance, double max_slope) {
+  const auto& w = s.world;
+  const int nx = static_cast<int>((w.x_max_m() - w.x_min_m()) / cell);
+  const int ny = static_cast<int>((w.y_max_m() - w.y_min_m()) / cell);
+  const auto centre = [&](int ix, int iy) {
+    return Eigen::Vector2d(w.x_min_m() + (ix + 0.5) * cell, w.y_min_m() + (iy + 0.5) * cell);
+  };
+  const auto index_of = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2i(static_cast<int>((p.x() - w.x_min_m()) / cell), static_cast<int>((p.y() - w.y_min_m()) / cell));
+  };
+  const auto free = [&](int ix, int iy) {
+    const Eigen::Vector2d p = centre(ix, iy);
+    return w.clearance(p.x(), p.y(), min_clearance + 0.1) >= min_clearance &&
+           w.ground_gradient(p.x(), p.y()).norm() <= max_slope;
+  };
+  std::vector<char> seen(static_cast<std::size_t>(nx * ny), 0);
+  const Eigen::Vector2i start = index_of(Eigen::Vector2d(s.start.x, s.start.y)), goal = index_of(s.goal_m);
+  if (!free(start.x(), start.y()) || !free(goal.x(), goal.y())) return false;
+  std::deque<Eigen::Vector2i> open{start};
+  seen[static_cast<std::size_t>(start.y() * nx + start.x())] = 1;
+  while (!open.empty()) {
+    const Eigen::Vector2i c = open.front();
+    open.pop_front();
+    if (c == goal) return true;
+    const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+    for (int k = 0; k < 4; ++k) {
+      const int x = c.x() + dx[k], y = c.y() + dy[k];
+      if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
+      auto& mark = seen[static_cast<std::size_t>(y * nx + x)];
+      if (mark || !free(x, y)) continue;
+      mark = 1;
+      open.emplace_back(x, y);
+    }
+  }
+  return false;
+}
+
+double route_length(const Scenario& s) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < s.route.size(); ++i) length += (s.route[i] - s.route[i - 1]).norm();
+  return length;
+}
+
+// Smallest clearance and largest slope along the straight segment start -> goal.
+void straight_line(const Scenario& s, double& min_clearance, double& max_slope) {
+  min_clearance = 1e9;
+  max_slope = 0.0;
+  const Eigen::Vector2d a(s.start.x, s.start.y);
+  for (double f = 0.0; f <= 1.0; f += 0.002) {
+    const Eigen::Vector2d p = a + f * (s.goal_m - a);
+    min_clearance = std::min(min_clearance, s.world.clearance(p.x(), p.y(), 5.0));
+    max_slope = std::max(max_slope, s.world.ground_gradient(p.x(), p.y()).norm());
+  }
+}
+
+class ScenarioTest : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
+
+TEST_P(ScenarioTest, FeasibleAndShapedAsSpecified) {
+  const auto [name, seed] = GetParam();
+  OFFROAD_PRINT_SEED(static_cast<unsigned>(seed));
+  offroad::sim::ScenarioParams params;
+  params.seed = static_cast<std::uint64_t>(seed);
+  params.terrain_resolution_m = 0.2;  // the tests need no finer ground; 4x faster to build
+  const Scenario s = offroad::sim::make_scenario(name, params);
+  EXPECT_EQ(s.name, name);
+  EXPECT_GT(s.world.obstacles().size(), 10u);
+  // Gentle ground where the robot drives: the hills scenario keeps its slopes off the route.
+  const double drivable_slope = 0.3;
+  // The vehicle fits: a BFS path with clearance >= footprint radius (a 0.2 m grid).
+  EXPECT_TRUE(connected(s, 0.2, kWarthog.footprint_radius_m, drivable_slope)) << name << " seed " << seed;
+  // A corridor two vehicle widths wide: clearance >= one width on the route itself, and a BFS
+  // path with that clearance minus the grid's half-diagonal.
+  EXPECT_DOUBLE_EQ(s.corridor_half_width_m, kWarthog.width_m);
+  for (const auto& p : s.route) {
+    ASSERT_GE(s.world.clearance(p.x(), p.y(), 5.0), kWarthog.width_m) << name << " " << p.transpose();
+  }
+  EXPECT_TRUE(connected(s, 0.2, kWarthog.width_m - 0.15, drivable_slope)) << name << " seed " << seed;
+  // Start and goal on the route's ends, the start pose facing along it.
+  EXPECT_LT((s.route.front() - Eigen::Vector2d(s.start.x, s.start.y)).norm(), 1e-9);
+  EXPECT_LT((s.route.back() - s.goal_m).norm(), 1e-9);
+
+  double line_clearance = 0.0, line_slope = 0.0;
+  straight_line(s, line_clearance, line_slope);
+  const double straight = (s.goal_m - Eigen::Vector2d(s.start.x, s.start.y)).norm();
+  const std::string n = name;
+  if (n == "cones") {
+    EXPECT_NEAR(straight, 40.0, 0.5);
+    EXPECT_LT(line_clearance, kWarthog.footprint_radius_m);  // cones stand on the straight line
+    for (const auto& o : s.world.obstacles()) {
+      EXPECT_EQ(o.kind, offroad::sim::ObstacleKind::kCone);
+      EXPECT_GT(o.top_z_m() - s.world.ground_height(o.position_m.x(), o.position_m.y()), 0.5);  // above the threshold
+    }
+  } else if (n == "trail") {
+    EXPECT_NEAR(route_length(s), 50.0, 0.5);
+    // Walled: beside the trail, 4 m out, the clearance is small almost everywhere.
+    int walled = 0, samples = 0;
+    for (std::size_t i = 10; i + 10 < s.route.size(); i += 4) {
+      const Eigen::Vector2d t = (s.route[i + 1] - s.route[i]).normalized(), nrm(-t.y(), t.x());
+      for (double side : {-1.0, 1.0}) {
+        const Eigen::Vector2d p = s.route[i] + side * 3.5 * nrm;
+        walled += s.world.clearance(p.x(), p.y(), 5.0) < kWarthog.footprint_radius_m ? 1 : 0;
+        ++samples;
+      }
+    }
+    EXPECT_GT(walled, samples * 7 / 10) << walled << " of " << samples;
+  } else if (n == "forest") {
+    EXPECT_NEAR(straight, 40.0, 0.5);
+    EXPECT_LT(line_clearance, 0.0);  // trunks stand on the straight line...
+    // ...at many places: count the separate stretches of the line inside a trunk's footprint.
+    int blocked = 0;
+    bool inside = false;
+    const Eigen::Vector2d a(s.start.x, s.start.y);
+    for (double f = 0.0; f <= 1.0; f += 0.001) {
+      const Eigen::Vector2d p = a + f * (s.goal_m - a);
+      const bool now = s.world.clearance(p.x(), p.y(), 1.0) < 0.0;
+      blocked += now && !inside ? 1 : 0;
+      inside = now;
+    }
+    EXPECT_GE(blocked, 8);
+    EXPECT_GT(s.world.obstacles().size(), 300u);
+  } else if (n == "hills") {
+    EXPECT_NEAR(straight, 40.0, 0.5);
+    EXPECT_GT(line_slope, 0.5);  // > 26 deg on the straight line
+    double route_slope = 0.0;
+    for (const auto& p : s.route) route_slope = std::max(route_slope, s.world.ground_gradient(p.x(), p.y()).norm());
+    EXPECT_LT(route_slope, 0.2);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioTest,
+                         ::testing::Combine(::testing::Values("cones", "trail", "forest", "hills"),
+                                            ::testing::Range(1, 6)));
+
+TEST(Scenario, LayoutIsDeterminedBySeed) {
+  for (const auto name : offroad::sim::kScenarioNames) {
+    offroad::sim::ScenarioParams p;
+    p.terrain_resolution_m = 0.4;
+    p.seed = 3;
+    const auto a = offroad::sim::make_scenario(name, p), b = offroad::sim::make_scenario(name, p);
+    p.seed = 4;
+    const auto c = offroad::sim::make_scenario(name, p);
+    ASSERT_EQ(a.world.obstacles().size(), b.world.obstacles().size()) << name;
+    for (std::size_t i = 0; i < a.world.obstacles().size(); ++i) {
+      EXPECT_EQ(a.world.obstacles()[i].position_m, b.world.obstacles()[i].position_m);
+    }
+    EXPECT_TRUE((a.world.heights() == b.world.heights()).all()) << name;
+    EXPECT_FALSE((a.world.heights() == c.world.heights()).all()) << name;
+    EXPECT_NE(a.world.obstacles().front().position_m, c.world.obstacles().front().position_m) << name;
+  }
+}
+
+TEST(Scenario, CanopyIsSeenButNotHit) {
+  offroad::sim::ScenarioParams p;
+  p.terrain_resolution_m = 0.4;
+  p.tree_canopy = true;
+  const auto s = offroad::sim::make_scenario("trail", p);
+  int canopies = 0;
+  for (const auto& o : s.world.obstacles()) {
+    if (o.kind != offroad::sim::ObstacleKind::kCanopy) continue;
+    ++canopies;
+    EXPECT_FALSE(o.collides);
+    EXPECT_GT(o.bottom_z_m() - s.world.ground_height(o.position_m.x(), o.position_m.y()), kWarthog.height_m);
+  }
+  EXPECT_GT(canopies, 20);
+  for (const auto& q : s.route) ASSERT_GE(s.world.clearance(q.x(), q.y(), 5.0), kWarthog.width_m);
+}
+
+TEST(Scenario, UnknownNameAndBadParametersThrow) {
+  try {
+    offroad::sim::make_scenario("moon", {});
+    FAIL();
+  } catch (const offroad::InvalidParameter& e) {
+    EXPECT_EQ(e.parameter(), "scenario");
+  }
+  offroad::sim::ScenarioParams p;
+  p.terrain_resolution_m = 0.0;
+  EXPECT_THROW(offroad::sim::make_scenario("cones", p), offroad::InvalidParameter);
+}
+
+}  // namespace
