@@ -28,13 +28,21 @@ void BM_LidarRevolution(benchmark::State& state, const char* name) {
     benchmark::DoNotOptimize(points.data());
   }
   state.counters["returns"] = stats.returns;
-  state.counters["rays_per_s"] =
-      benchmark::Counter(static_cast<double>(stats.rays) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(stats.rays) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK_CAPTURE(BM_LidarRevolution, cones, "cones")->Name("Sim/lidar_revolution/cones")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LidarRevolution, trail, "trail")->Name("Sim/lidar_revolution/trail")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LidarRevolution, forest, "forest")->Name("Sim/lidar_revolution/forest")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LidarRevolution, hills, "hills")->Name("Sim/lidar_revolution/hills")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LidarRevolution, cones, "cones")
+    ->Name("Sim/lidar_revolution/cones")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LidarRevolution, trail, "trail")
+    ->Name("Sim/lidar_revolution/trail")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LidarRevolution, forest, "forest")
+    ->Name("Sim/lidar_revolution/forest")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LidarRevolution, hills, "hills")
+    ->Name("Sim/lidar_revolution/hills")
+    ->Unit(benchmark::kMillisecond);
 
 // One 10 ms step of the Warthog on the hills scenario, noise and slip on.
 void BM_VehicleStep(benchmark::State& state) {

@@ -38,7 +38,8 @@ Eigen::Isometry3d at(double x, double y, double z, double yaw = 0.0) {
 
 // Index of the beam whose elevation is closest to that of the point.
 int beam_of(const Eigen::Vector3f& p) {
-  const double e = std::atan2(static_cast<double>(p.z()), std::hypot(static_cast<double>(p.x()), static_cast<double>(p.y())));
+  const double e =
+      std::atan2(static_cast<double>(p.z()), std::hypot(static_cast<double>(p.x()), static_cast<double>(p.y())));
   int best = 0;
   for (int b = 1; b < 32; ++b) {
     if (std::abs(kVlp32c.elevation_rad[static_cast<std::size_t>(b)] - e) <
@@ -215,8 +216,8 @@ TEST(LidarSimulator, ScenarioScanSeesObstaclesAndGround) {
   const auto scenario = offroad::sim::make_scenario("forest", {});
   LidarSimulator lidar;
   std::vector<Eigen::Vector3f> points;
-  Eigen::Isometry3d sensor = at(scenario.start.x, scenario.start.y,
-                                scenario.world.ground_height(scenario.start.x, scenario.start.y) + 1.08);
+  Eigen::Isometry3d sensor =
+      at(scenario.start.x, scenario.start.y, scenario.world.ground_height(scenario.start.x, scenario.start.y) + 1.08);
   const auto stats = lidar.scan(scenario.world, sensor, points);
   int above = 0;
   for (const auto& p : points) above += p.z() > 0.0f ? 1 : 0;  // only trunks rise above the sensor

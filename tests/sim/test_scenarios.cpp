@@ -28,7 +28,8 @@ bool connected(const Scenario& s, double cell, double min_clearance, double max_
     return Eigen::Vector2d(w.x_min_m() + (ix + 0.5) * cell, w.y_min_m() + (iy + 0.5) * cell);
   };
   const auto index_of = [&](const Eigen::Vector2d& p) {
-    return Eigen::Vector2i(static_cast<int>((p.x() - w.x_min_m()) / cell), static_cast<int>((p.y() - w.y_min_m()) / cell));
+    return Eigen::Vector2i(static_cast<int>((p.x() - w.x_min_m()) / cell),
+                           static_cast<int>((p.y() - w.y_min_m()) / cell));
   };
   const auto free = [&](int ix, int iy) {
     const Eigen::Vector2d p = centre(ix, iy);

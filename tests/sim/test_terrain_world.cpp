@@ -152,9 +152,9 @@ TEST(TerrainWorld, SingleCylinderHitDistance) {
 TEST(TerrainWorld, ConeAndSphereHitDistances) {
   TerrainWorld world = plane_world(30.0, 0.2, 0.0, 0.0, 0.0);
   // A traffic cone: radius 0.17 at the base, 0.03 at 0.71 m.
-  world.add_obstacles({Obstacle::frustum(ObstacleKind::kCone, Eigen::Vector3d(5.0, 0.0, 0.0), 0.17, 0.03, 0.71),
-                       Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(0.0, 6.0, 0.2),
-                                           Eigen::Vector3d(0.5, 0.5, 0.5))});
+  world.add_obstacles(
+      {Obstacle::frustum(ObstacleKind::kCone, Eigen::Vector3d(5.0, 0.0, 0.0), 0.17, 0.03, 0.71),
+       Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(0.0, 6.0, 0.2), Eigen::Vector3d(0.5, 0.5, 0.5))});
   for (double z : {0.05, 0.3, 0.6, 0.7}) {
     const auto t = world.intersect(Eigen::Vector3d(0.0, 0.0, z), Eigen::Vector3d::UnitX(), 50.0);
     ASSERT_TRUE(t);
@@ -191,8 +191,9 @@ TEST(TerrainWorld, ManyObstaclesMatchBruteForceMarchingAndClearance) {
   for (int i = 0; i < 60; ++i) {
     const double x = rng.uniform(-20, 20), y = rng.uniform(-20, 20);
     if (i % 3 == 0) {
-      obstacles.push_back(Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(x, y, rng.uniform(-1, 1)),
-                                              Eigen::Vector3d(rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5))));
+      obstacles.push_back(
+          Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(x, y, rng.uniform(-1, 1)),
+                              Eigen::Vector3d(rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5))));
     } else {
       obstacles.push_back(Obstacle::frustum(ObstacleKind::kTree, Eigen::Vector3d(x, y, rng.uniform(-2, 0)),
                                             rng.uniform(0.1, 1.5), rng.uniform(0.0, 1.5), rng.uniform(0.5, 4)));

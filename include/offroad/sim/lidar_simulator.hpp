@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -103,7 +104,8 @@ class LidarSimulator {
     return sweep(world, start, end, true, points);
   }
 
-  /// The noiseless range of one ray (world frame, unit direction), nullopt for no return.
+  /// The noiseless range of one ray (world frame, unit direction) within max_range_m, nullopt
+  /// for no return: TerrainWorld::intersect().
   std::optional<double> cast(const TerrainWorld& world, const Eigen::Vector3d& origin,
                              const Eigen::Vector3d& direction) const {
     return world.intersect(origin, direction, params_.max_range_m);
@@ -119,12 +121,84 @@ class LidarSimulator {
  private:
   double sweep_angle(int column) const { return deg_to_rad(params_.azimuth_step_deg) * column; }
 
+  // Obstacles seen from the sweep's origin, by azimuth bin: each bin lists the obstacles whose
+  // footprint (grown by the sensor's travel during the sweep) overlaps its wedge, nearest first.
+  // A ray then tests only its wedge's obstacles and stops once they lie beyond its best hit:
+  // one or two exact tests per ray instead of a walk through a spatial grid.
+  static constexpr int kBins = 720;
+  struct BinItem {
+    double near_m;  // the obstacle's horizontal distance lower bound from any origin of the sweep
+    std::uint32_t index;
+  };
+
+  void build_bins(const TerrainWorld& world, const Eigen::Vector3d& origin, double margin_m) {
+    const auto& obstacles = world.obstacles();
+    const double bin_width = 2.0 * kPi<double> / kBins;
+    bin_start_.assign(kBins + 1, 0);
+    // Visits the bins of obstacle i; returns false when it is out of range.
+    const auto span = [&](std::size_t i, auto&& visit) {
+      const Obstacle& o = obstacles[i];
+      const double dx = o.position_m.x() - origin.x(), dy = o.position_m.y() - origin.y();
+      const double d = std::hypot(dx, dy), r = o.footprint_radius_m() + margin_m;
+      const double near = std::max(0.0, d - r);
+      if (near > params_.max_range_m) return;
+      if (d <= r) {
+        for (int b = 0; b < kBins; ++b) visit(b, near);
+        return;
+      }
+      const double centre = std::atan2(dy, dx), half = std::asin(r / d) + 1e-9;  // margin for rounding
+      const int first = floor_to_int((centre - half) / bin_width), last = floor_to_int((centre + half) / bin_width);
+      for (int b = first; b <= last; ++b) visit(positive_mod(b, kBins), near);
+    };
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      span(i, [&](int b, double) { ++bin_start_[static_cast<std::size_t>(b) + 1]; });
+    }
+    for (std::size_t b = 0; b < kBins; ++b) bin_start_[b + 1] += bin_start_[b];
+    bin_items_.resize(bin_start_[kBins]);
+    bin_fill_.assign(bin_start_.begin(), bin_start_.end() - 1);
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      span(i, [&](int b, double near) {
+        bin_items_[bin_fill_[static_cast<std::size_t>(b)]++] = BinItem{near, static_cast<std::uint32_t>(i)};
+      });
+    }
+    for (std::size_t b = 0; b < kBins; ++b) {
+      std::sort(bin_items_.begin() + bin_start_[b], bin_items_.begin() + bin_start_[b + 1],
+                [](const BinItem& x, const BinItem& y) { return x.near_m < y.near_m; });
+    }
+  }
+
+  // Nearest surface along one ray (terrain through the world's height-field march, obstacles
+  // through the bins).
+  std::optional<double> trace(const TerrainWorld& world, const Eigen::Vector3d& origin,
+                              const Eigen::Vector3d& direction) const {
+    const auto terrain = world.intersect_terrain(origin, direction, params_.max_range_m);
+    double best = terrain ? *terrain : params_.max_range_m;
+    bool hit = terrain.has_value();
+    if (!bin_items_.empty()) {
+      const double bin_width = 2.0 * kPi<double> / kBins;
+      const int bin = positive_mod(floor_to_int(std::atan2(direction.y(), direction.x()) / bin_width), kBins);
+      const auto& obstacles = world.obstacles();
+      for (std::uint32_t k = bin_start_[static_cast<std::size_t>(bin)];
+           k < bin_start_[static_cast<std::size_t>(bin) + 1]; ++k) {
+        const BinItem& item = bin_items_[k];
+        if (item.near_m >= best) break;  // a ray's length is at least its horizontal distance
+        if (const auto t = obstacles[item.index].intersect(origin, direction, 0.0, best)) {
+          best = *t;
+          hit = true;
+        }
+      }
+    }
+    if (hit) return best;
+    return std::nullopt;
+  }
+
   LidarScanStats sweep(const TerrainWorld& world, const Eigen::Isometry3d& start, const Eigen::Isometry3d& end,
                        bool moving, std::vector<Eigen::Vector3f>& points) {
     points.clear();
     if (points.capacity() < static_cast<std::size_t>(rays_per_revolution())) {
       points.reserve(static_cast<std::size_t>(rays_per_revolution()));
     }
+    build_bins(world, start.translation(), moving ? (end.translation() - start.translation()).norm() : 0.0);
     LidarScanStats stats;
     const Eigen::Quaterniond q_start(start.rotation()), q_end(end.rotation());
     Eigen::Matrix3d rotation = start.rotation();
@@ -141,7 +215,7 @@ class LidarSimulator {
         const Eigen::Vector3d d_sensor(ca * beam.x() - sa * beam.y(), sa * beam.x() + ca * beam.y(), beam.z());
         const Eigen::Vector3d d_world = rotation * d_sensor;
         ++stats.rays;
-        const auto hit = world.intersect(origin, d_world, params_.max_range_m);
+        const auto hit = trace(world, origin, d_world);
         if (!hit) {
           ++stats.misses;
           continue;
@@ -167,6 +241,8 @@ class LidarSimulator {
   SimRandom rng_;
   int columns_ = 0;
   std::vector<Eigen::Vector3d> beams_;
+  std::vector<std::uint32_t> bin_start_, bin_fill_;
+  std::vector<BinItem> bin_items_;
 };
 
 }  // namespace offroad::sim

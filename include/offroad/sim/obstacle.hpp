@@ -105,8 +105,8 @@ struct Obstacle {
     return smallest_root(d.squaredNorm(), 2.0 * o.dot(d), c, t_min, t_max);
   }
 
-  std::optional<double> intersect_frustum(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                                          double t_min, double t_max) const {
+  std::optional<double> intersect_frustum(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min,
+                                          double t_max) const {
     // Clip to the slab 0 <= z <= height (relative to the base).
     const double oz = origin.z() - position_m.z();
     const double dz = direction.z();

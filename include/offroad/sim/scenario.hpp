@@ -132,7 +132,8 @@ class LayoutBuilder {
     // Half-buried spheroid: the visible part is `height` tall.
     const double semi_z = std::max(height, 0.5 * r);
     const double z = world_.min_ground_around(x, y, r) + height - semi_z;
-    obstacles_.push_back(Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(x, y, z), Eigen::Vector3d(r, r, semi_z)));
+    obstacles_.push_back(
+        Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(x, y, z), Eigen::Vector3d(r, r, semi_z)));
     return true;
   }
   std::vector<Obstacle>& obstacles() { return obstacles_; }
@@ -190,12 +191,14 @@ inline Scenario make_cones_scenario(const ScenarioParams& params = {}) {
   field.seed = rng.next();
   TerrainWorld world = detail::make_ground(params, field);
   const double side = rng.uniform() < 0.5 ? -1.0 : 1.0;
-  const std::vector<Eigen::Vector2d> route = detail::densify(
-      {{0.0, 0.0}, {20.0 + rng.uniform(-4.0, 4.0), side * rng.uniform(3.5, 5.0)}, {40.0, 0.0}}, 0.5);
+  const std::vector<Eigen::Vector2d> route =
+      detail::densify({{0.0, 0.0}, {20.0 + rng.uniform(-4.0, 4.0), side * rng.uniform(3.5, 5.0)}, {40.0, 0.0}}, 0.5);
   detail::LayoutBuilder layout(world, route, params.corridor_half_width_m);
   // Cones on the straight line force the deviation the paper's test shows.
-  for (int i = 0, placed = 0; i < 40 && placed < 3; ++i) placed += layout.cone(rng.uniform(12.0, 28.0), rng.uniform(-0.3, 0.3));
-  for (int i = 0, placed = 0; i < 400 && placed < 12; ++i) placed += layout.cone(rng.uniform(5.0, 37.0), rng.uniform(-9.0, 9.0));
+  for (int i = 0, placed = 0; i < 40 && placed < 3; ++i)
+    placed += layout.cone(rng.uniform(12.0, 28.0), rng.uniform(-0.3, 0.3));
+  for (int i = 0, placed = 0; i < 400 && placed < 12; ++i)
+    placed += layout.cone(rng.uniform(5.0, 37.0), rng.uniform(-9.0, 9.0));
   return detail::finish("cones", params, std::move(world), route, layout.obstacles());
 }
 
@@ -279,7 +282,8 @@ inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
   };
   // Inside of each bend, just outside the corridor.
   for (std::size_t i = 1; i + 1 < waypoints.size(); ++i) {
-    const Eigen::Vector2d in = (waypoints[i - 1] - waypoints[i]).normalized() + (waypoints[i + 1] - waypoints[i]).normalized();
+    const Eigen::Vector2d in =
+        (waypoints[i - 1] - waypoints[i]).normalized() + (waypoints[i + 1] - waypoints[i]).normalized();
     if (in.norm() < 1e-6) continue;
     const Eigen::Vector2d p = waypoints[i] + in.normalized() * (half + 0.45);
     trunk(p.x(), p.y(), 0.3);
@@ -310,14 +314,16 @@ inline Scenario make_hills_scenario(const ScenarioParams& params = {}) {
   const double side = rng.uniform() < 0.5 ? -1.0 : 1.0;
   // Smaller mounds away from both the line and the route side.
   for (int i = 0; i < 3; ++i) {
-    field.mounds.push_back({rng.uniform(0.0, 45.0), -side * rng.uniform(14.0, 25.0), rng.uniform(1.0, 2.5), rng.uniform(3.0, 5.0)});
+    field.mounds.push_back(
+        {rng.uniform(0.0, 45.0), -side * rng.uniform(14.0, 25.0), rng.uniform(1.0, 2.5), rng.uniform(3.0, 5.0)});
   }
   TerrainWorld world = detail::make_ground(params, field);
   const std::vector<Eigen::Vector2d> route =
       detail::densify({{0.0, 0.0}, {mx - 6.0, my + side * 11.0}, {mx + 6.0, my + side * 11.0}, {40.0, 0.0}}, 0.5);
   detail::LayoutBuilder layout(world, route, params.corridor_half_width_m);
   for (int i = 0, placed = 0; i < 1000 && placed < 25; ++i) {
-    placed += layout.rock(rng.uniform(0.0, 45.0), rng.uniform(-20.0, 20.0), rng.uniform(0.3, 0.8), rng.uniform(0.5, 0.9), 1.0);
+    placed += layout.rock(rng.uniform(0.0, 45.0), rng.uniform(-20.0, 20.0), rng.uniform(0.3, 0.8),
+                          rng.uniform(0.5, 0.9), 1.0);
   }
   for (int i = 0, placed = 0; i < 1000 && placed < 30; ++i) {
     placed += layout.tree(rng.uniform(-5.0, 55.0), rng.uniform(-25.0, 25.0), rng.uniform(0.15, 0.35),

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdint>
 
-
 namespace offroad::sim {
 
 /// Deterministic, fast pseudo-random numbers (same sequence on every platform for a seed).

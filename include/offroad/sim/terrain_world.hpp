@@ -114,7 +114,8 @@ class TerrainWorld {
   double min_ground_around(double x, double y, double radius_m) const {
     double lowest = std::numeric_limits<double>::infinity();
     for (int j = -2; j <= 2; ++j) {
-      for (int i = -2; i <= 2; ++i) lowest = std::min(lowest, ground_height(x + i * radius_m / 2, y + j * radius_m / 2));
+      for (int i = -2; i <= 2; ++i)
+        lowest = std::min(lowest, ground_height(x + i * radius_m / 2, y + j * radius_m / 2));
     }
     return lowest;
   }
@@ -317,8 +318,8 @@ class TerrainWorld {
   }
 
   // Exact first crossing of the ray with the bilinear patch of cell (ix, iy) for t in [ta, tb].
-  std::optional<double> intersect_cell(int ix, int iy, double u0, double v0, double du, double dv, double oz,
-                                       double dz, double ta, double tb) const {
+  std::optional<double> intersect_cell(int ix, int iy, double u0, double v0, double du, double dv, double oz, double dz,
+                                       double ta, double tb) const {
     const double h00 = h(ix, iy), h10 = h(ix + 1, iy), h01 = h(ix, iy + 1), h11 = h(ix + 1, iy + 1);
     const double za = oz + dz * ta, zb = oz + dz * tb;
     const double patch_max = std::max(std::max(h00, h10), std::max(h01, h11));
@@ -375,8 +376,9 @@ class TerrainWorld {
 
   void build_obstacle_index() {
     bucket_m_ = params_.obstacle_cell_m;
-    // Buckets cover the terrain grid and every obstacle.
-    double xa = x0_, ya = y0_, xb = x_max_m(), yb = y_max_m();
+    // Buckets cover the obstacles only: a ray is first clipped to their bounding box.
+    double xa = std::numeric_limits<double>::infinity(), ya = xa, xb = -xa, yb = -xa;
+    if (obstacles_.empty()) xa = ya = xb = yb = 0.0;
     obstacle_z_min_ = std::numeric_limits<double>::infinity();
     obstacle_z_max_ = -std::numeric_limits<double>::infinity();
     for (const auto& o : obstacles_) {

@@ -64,7 +64,8 @@ struct VehicleSimulatorParams {
     require(max_yaw_rate_radps > 0.0, "max_yaw_rate_radps", "must be > 0");
     require(speed_time_constant_s >= 0.0, "speed_time_constant_s", "must be >= 0");
     require(yaw_rate_time_constant_s >= 0.0, "yaw_rate_time_constant_s", "must be >= 0");
-    require(longitudinal_slip_mean >= 0.0 && longitudinal_slip_mean < 1.0, "longitudinal_slip_mean", "must be in [0, 1)");
+    require(longitudinal_slip_mean >= 0.0 && longitudinal_slip_mean < 1.0, "longitudinal_slip_mean",
+            "must be in [0, 1)");
     require(yaw_slip_mean >= 0.0 && yaw_slip_mean < 1.0, "yaw_slip_mean", "must be in [0, 1)");
     require(longitudinal_slip_stddev >= 0.0, "longitudinal_slip_stddev", "must be >= 0");
     require(yaw_slip_stddev >= 0.0, "yaw_slip_stddev", "must be >= 0");
@@ -278,7 +279,8 @@ class VehicleSimulator {
   }
 
   void update_clearance() {
-    clearance_ = world_->clearance(state_.pose.x, state_.pose.y, params_.clearance_search_m) - params_.footprint_radius_m;
+    clearance_ =
+        world_->clearance(state_.pose.x, state_.pose.y, params_.clearance_search_m) - params_.footprint_radius_m;
   }
 
   void measure(bool gps) {
