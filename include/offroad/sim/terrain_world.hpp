@@ -4,12 +4,12 @@
 /// and vehicle simulators need (ray intersection, ground height and slope, clearance).
 ///
 /// Ray casting is the hot path (57,600 rays per VLP-32C revolution). The height field is traversed
-/// with a two-level 2D DDA: blocks of `block_cells` x `block_cells` cells carry their maximum
-/// height, so a ray skips every block it passes above; inside a block each cell's bilinear patch
-/// is intersected exactly (a quadratic along the ray). Obstacles sit in a uniform grid of
-/// `obstacle_cell_m` buckets with the highest top per bucket, walked with the same DDA; the walk
-/// stops at the terrain hit. The ray is first clipped to the z slab that holds any terrain or
-/// obstacle, so rays that leave upward or run parallel above the ground cost almost nothing.
+/// with a three-level 2D DDA: superblocks (8 x 8 blocks) and blocks of `block_cells` x
+/// `block_cells` cells carry their maximum height, so a ray skips everything it passes above;
+/// inside a block each cell's bilinear patch is intersected exactly (a quadratic along the ray). Obstacles sit in a
+/// uniform grid of `obstacle_cell_m` buckets with the highest top per bucket, walked with the same DDA; the walk stops
+/// at the terrain hit. The ray is first clipped to the z slab that holds any terrain or obstacle, so rays that leave
+/// upward or run parallel above the ground cost almost nothing.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -170,28 +170,41 @@ class TerrainWorld {
     const int cells_x = nodes_.width - 1, cells_y = nodes_.height - 1;
     const double oz = origin.z(), dz = direction.z();
 
-    Dda blocks;
-    blocks.init(u0 + t0 * du, v0 + t0 * dv, du, dv, t0, static_cast<double>(params_.block_cells), blocks_x_, blocks_y_);
-    double t_block = t0;
-    while (t_block < t1) {
-      const double t_block_exit = std::min(blocks.t_exit(), t1);
-      const double z_low = oz + dz * (dz < 0.0 ? t_block_exit : t_block);
-      if (z_low <= block_max_[static_cast<std::size_t>(blocks.iy * blocks_x_ + blocks.ix)]) {
-        // Walk the cells of this block.
-        Dda cells;
-        cells.init(u0 + t_block * du, v0 + t_block * dv, du, dv, t_block, 1.0, cells_x, cells_y);
-        double t_cell = t_block;
-        while (t_cell < t_block_exit) {
-          const double t_cell_exit = std::min(cells.t_exit(), t_block_exit);
-          if (const auto hit = intersect_cell(cells.ix, cells.iy, u0, v0, du, dv, oz, dz, t_cell, t_cell_exit)) {
-            return hit;
+    // Three levels: superblocks of kSuperBlocks x kSuperBlocks blocks, blocks, cells. A level's
+    // cell is entered only when the ray dips to its maximum height somewhere inside it.
+    const double block_size = static_cast<double>(params_.block_cells);
+    Dda supers;
+    supers.init(u0 + t0 * du, v0 + t0 * dv, du, dv, t0, block_size * kSuperBlocks, supers_x_, supers_y_);
+    double t_super = t0;
+    while (t_super < t1) {
+      const double t_super_exit = std::min(supers.t_exit(), t1);
+      if (oz + dz * (dz < 0.0 ? t_super_exit : t_super) <=
+          super_max_[static_cast<std::size_t>(supers.iy * supers_x_ + supers.ix)]) {
+        Dda blocks;
+        blocks.init(u0 + t_super * du, v0 + t_super * dv, du, dv, t_super, block_size, blocks_x_, blocks_y_);
+        double t_block = t_super;
+        while (t_block < t_super_exit) {
+          const double t_block_exit = std::min(blocks.t_exit(), t_super_exit);
+          if (oz + dz * (dz < 0.0 ? t_block_exit : t_block) <=
+              block_max_[static_cast<std::size_t>(blocks.iy * blocks_x_ + blocks.ix)]) {
+            Dda cells;
+            cells.init(u0 + t_block * du, v0 + t_block * dv, du, dv, t_block, 1.0, cells_x, cells_y);
+            double t_cell = t_block;
+            while (t_cell < t_block_exit) {
+              const double t_cell_exit = std::min(cells.t_exit(), t_block_exit);
+              if (const auto hit = intersect_cell(cells.ix, cells.iy, u0, v0, du, dv, oz, dz, t_cell, t_cell_exit)) {
+                return hit;
+              }
+              t_cell = t_cell_exit;
+              if (!cells.step(cells_x, cells_y)) break;
+            }
           }
-          t_cell = t_cell_exit;
-          if (!cells.step(cells_x, cells_y)) break;
+          t_block = t_block_exit;
+          if (!blocks.step(blocks_x_, blocks_y_)) break;
         }
       }
-      t_block = t_block_exit;
-      if (!blocks.step(blocks_x_, blocks_y_)) break;
+      t_super = t_super_exit;
+      if (!supers.step(supers_x_, supers_y_)) break;
     }
     return std::nullopt;
   }
@@ -367,6 +380,15 @@ class TerrainWorld {
         block_max_[static_cast<std::size_t>(by * blocks_x_ + bx)] = m;
       }
     }
+    supers_x_ = (blocks_x_ + kSuperBlocks - 1) / kSuperBlocks;
+    supers_y_ = (blocks_y_ + kSuperBlocks - 1) / kSuperBlocks;
+    super_max_.assign(static_cast<std::size_t>(supers_x_ * supers_y_), -std::numeric_limits<double>::infinity());
+    for (int by = 0; by < blocks_y_; ++by) {
+      for (int bx = 0; bx < blocks_x_; ++bx) {
+        double& m = super_max_[static_cast<std::size_t>((by / kSuperBlocks) * supers_x_ + bx / kSuperBlocks)];
+        m = std::max(m, block_max_[static_cast<std::size_t>(by * blocks_x_ + bx)]);
+      }
+    }
     height_min_ = static_cast<double>(heights_.minCoeff());
     height_max_ = static_cast<double>(heights_.maxCoeff());
   }
@@ -427,8 +449,9 @@ class TerrainWorld {
   GridGeometry nodes_;
   double x0_ = 0.0, y0_ = 0.0, inv_res_ = 1.0;
   double height_min_ = 0.0, height_max_ = 0.0;
-  int blocks_x_ = 0, blocks_y_ = 0;
-  std::vector<double> block_max_;
+  static constexpr int kSuperBlocks = 8;
+  int blocks_x_ = 0, blocks_y_ = 0, supers_x_ = 0, supers_y_ = 0;
+  std::vector<double> block_max_, super_max_;
 
   std::vector<Obstacle> obstacles_;
   double bucket_m_ = 1.0, bx0_ = 0.0, by0_ = 0.0;
