@@ -4,8 +4,12 @@
 // steep mound on the hills' line), and layouts are determined by the seed.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <deque>
+#include <fstream>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "offroad/hardware/warthog_vlp32c.hpp"
@@ -198,6 +202,69 @@ TEST(Scenario, UnknownNameAndBadParametersThrow) {
   offroad::sim::ScenarioParams p;
   p.terrain_resolution_m = 0.0;
   EXPECT_THROW(offroad::sim::make_scenario("cones", p), offroad::InvalidParameter);
+}
+
+}  // namespace
+
+namespace {
+
+// A minimal ESRI ASCII reader for the test (the library's reader lives in io/): returns the
+// grid with row 0 the southernmost, NODATA as NaN.
+offroad::GridArray<float> read_asc(const std::string& path, double& cell_size) {
+  std::ifstream in(path);
+  std::string key;
+  double value = 0.0, nodata = 0.0;
+  int cols = 0, rows = 0;
+  for (int i = 0; i < 6; ++i) {
+    in >> key >> value;
+    for (auto& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (key == "ncols") cols = static_cast<int>(value);
+    if (key == "nrows") rows = static_cast<int>(value);
+    if (key == "cellsize") cell_size = value;
+    if (key == "nodata_value") nodata = value;
+  }
+  offroad::GridArray<float> grid(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      in >> value;
+      grid(rows - 1 - r, c) = value == nodata ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(value);
+    }
+  }
+  return grid;
+}
+
+TEST(Scenario, ElevationWorldFromARealDem) {
+  OFFROAD_REQUIRE_DATA(path, "terrain/west_bijou_gully.asc");
+  double cell = 0.0;
+  const auto dem = read_asc(path.string(), cell);
+  ASSERT_EQ(dem.cols(), 43);
+  ASSERT_EQ(dem.rows(), 89);
+  offroad::sim::ScenarioParams params;
+  params.terrain_resolution_m = 0.2;
+  double offset = 0.0;
+  const auto world = offroad::sim::make_elevation_world(dem, cell, params, &offset);
+  EXPECT_NEAR(world.x_max_m(), 42 * 3.0, 0.2);
+  EXPECT_NEAR(world.y_max_m(), 88 * 3.0, 0.2);
+  EXPECT_GT(offset, 1680.0);
+  EXPECT_LT(offset, 1726.0);
+  // At every valid sample the ground is the DEM (shifted), up to the added 3 cm roughness.
+  int checked = 0;
+  for (int iy = 0; iy < dem.rows(); ++iy) {
+    for (int ix = 0; ix < dem.cols(); ++ix) {
+      if (std::isnan(dem(iy, ix))) continue;
+      EXPECT_NEAR(world.ground_height(ix * cell, iy * cell) + offset, dem(iy, ix), 0.031) << ix << " " << iy;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 1088);  // the README's count of valid cells
+  // The gully is steep: the README gives a 95th-percentile slope of 31.5 deg.
+  double steepest = 0.0;
+  for (double y = 10.0; y < 250.0; y += 1.0) {
+    for (double x = 10.0; x < 120.0; x += 1.0) steepest = std::max(steepest, world.ground_gradient(x, y).norm());
+  }
+  EXPECT_GT(steepest, std::tan(30.0 * offroad::kPi<double> / 180.0));
+  EXPECT_THROW(offroad::sim::make_elevation_world(offroad::GridArray<float>::Constant(3, 3, NAN), 1.0),
+               offroad::InvalidParameter);
 }
 
 }  // namespace

@@ -332,6 +332,84 @@ inline Scenario make_hills_scenario(const ScenarioParams& params = {}) {
   return detail::finish("hills", params, std::move(world), route, layout.obstacles());
 }
 
+/// A world from a real elevation grid (e.g. an ESRI ASCII DEM read by io/): `heights(iy, ix)` is
+/// the elevation of sample (ix, iy) with row 0 the SOUTHERNMOST row (flip an ESRI grid, whose
+/// first row is the northernmost), samples `cell_size_m` apart, NaN where there is no data.
+/// Gaps are filled from their neighbours (repeated 4-neighbour averaging), the grid is resampled
+/// bilinearly to `params.terrain_resolution_m`, `params.seed`'s 3 cm roughness is added, and the
+/// heights are shifted so the mean valid elevation is 0 (`offset_m` receives the shift). Sample
+/// (0, 0) sits at world (0, 0). No obstacles and no task: add_obstacles() and pick a start/goal.
+/// Throws InvalidParameter when no sample is valid or the result would exceed 16 M nodes.
+inline TerrainWorld make_elevation_world(const GridArray<float>& heights, double cell_size_m,
+                                         const ScenarioParams& params = {}, double* offset_m = nullptr) {
+  params.validate();
+  require(cell_size_m > 0.0 && std::isfinite(cell_size_m), "cell_size_m", "must be > 0");
+  require(heights.rows() >= 2 && heights.cols() >= 2, "heights", "need at least 2 x 2 samples");
+  const int rows = static_cast<int>(heights.rows()), cols = static_cast<int>(heights.cols());
+  GridArray<double> filled = heights.cast<double>();
+  double sum = 0.0;
+  int valid = 0;
+  for (int iy = 0; iy < rows; ++iy) {
+    for (int ix = 0; ix < cols; ++ix) {
+      if (std::isfinite(filled(iy, ix))) {
+        sum += filled(iy, ix);
+        ++valid;
+      } else {
+        filled(iy, ix) = std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+  }
+  require(valid > 0, "heights", "has no finite sample");
+  const double mean = sum / valid;
+  // Fill gaps outward from the data, one ring of cells per pass.
+  for (int pass = 0, missing = rows * cols - valid; missing > 0 && pass < rows + cols; ++pass) {
+    GridArray<double> next = filled;
+    for (int iy = 0; iy < rows; ++iy) {
+      for (int ix = 0; ix < cols; ++ix) {
+        if (!std::isnan(filled(iy, ix))) continue;
+        double acc = 0.0;
+        int n = 0;
+        const int nx[4] = {ix - 1, ix + 1, ix, ix}, ny[4] = {iy, iy, iy - 1, iy + 1};
+        for (int k = 0; k < 4; ++k) {
+          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= cols || ny[k] >= rows || std::isnan(filled(ny[k], nx[k]))) continue;
+          acc += filled(ny[k], nx[k]);
+          ++n;
+        }
+        if (n > 0) {
+          next(iy, ix) = acc / n;
+          --missing;
+        }
+      }
+    }
+    filled = next;
+  }
+  GridGeometry nodes;
+  nodes.resolution_m = params.terrain_resolution_m;
+  nodes.width = static_cast<int>(std::floor((cols - 1) * cell_size_m / nodes.resolution_m + 1e-9)) + 1;
+  nodes.height = static_cast<int>(std::floor((rows - 1) * cell_size_m / nodes.resolution_m + 1e-9)) + 1;
+  require(static_cast<double>(nodes.width) * nodes.height <= 16.0e6, "terrain_resolution_m",
+          "too fine for this grid's extent (more than 16 M nodes)");
+  HeightFieldParams roughness;
+  roughness.hill_amplitude_m = 0.0;
+  roughness.seed = params.seed;
+  GridArray<float> out = generate_height_field(roughness, nodes);
+  for (int iy = 0; iy < nodes.height; ++iy) {
+    const double v = std::min(iy * nodes.resolution_m / cell_size_m, rows - 1.0);
+    const int j = std::min(static_cast<int>(v), rows - 2);
+    const double fv = v - j;
+    for (int ix = 0; ix < nodes.width; ++ix) {
+      const double u = std::min(ix * nodes.resolution_m / cell_size_m, cols - 1.0);
+      const int i = std::min(static_cast<int>(u), cols - 2);
+      const double fu = u - i;
+      const double h = (1 - fv) * ((1 - fu) * filled(j, i) + fu * filled(j, i + 1)) +
+                       fv * ((1 - fu) * filled(j + 1, i) + fu * filled(j + 1, i + 1));
+      out(iy, ix) += static_cast<float>(h - mean);
+    }
+  }
+  if (offset_m != nullptr) *offset_m = mean;
+  return TerrainWorld(std::move(out), nodes);
+}
+
 /// The scenario names make_scenario() accepts.
 inline constexpr std::array<std::string_view, 4> kScenarioNames = {"cones", "trail", "forest", "hills"};
 
