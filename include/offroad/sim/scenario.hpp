@@ -202,7 +202,7 @@ inline Scenario make_cones_scenario(const ScenarioParams& params = {}) {
   return detail::finish("cones", params, std::move(world), route, layout.obstacles());
 }
 
-/// `trail`: a winding trail about 50 m long (a sine of 3-5 m amplitude), its edges lined with
+/// `trail`: a winding trail about 50 m long (a sine of 2.5-4 m amplitude, 28-36 m wavelength), its edges lined with
 /// two rows of brush and trees, sparse trees beyond, gentle hills.
 inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
   params.validate();
@@ -213,7 +213,8 @@ inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
   field.roughness_amplitude_m = 0.03;
   field.seed = rng.next();
   TerrainWorld world = detail::make_ground(params, field);
-  const double amplitude = rng.uniform(3.0, 5.0), wavelength = rng.uniform(22.0, 30.0);
+  // Curvature at most 4 (2 pi / 28)^2 = 0.2 / m: a 5 m radius, 0.8 rad/s at 4 m/s.
+  const double amplitude = rng.uniform(2.5, 4.0), wavelength = rng.uniform(28.0, 36.0);
   const double phase = rng.uniform(0.0, 2.0 * kPi<double>);
   const auto centre = [&](double x) {
     return amplitude * (std::sin(2.0 * kPi<double> * x / wavelength + phase) - std::sin(phase));
@@ -255,9 +256,11 @@ inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
   return detail::finish("trail", params, std::move(world), route, layout.obstacles());
 }
 
-/// `forest`: dense trunks (about one per 6 m^2 over 40 x 60 m) between start and goal (40 m). The clear route
-/// zig-zags +/- 3-5 m every 8 m, trees stand on the straight line wherever the corridor allows and
-/// at the inside of every bend, so a controller that cuts corners hits them.
+/// `forest`: dense trunks (about one per 6 m^2 over 40 x 60 m, gaps mostly narrower than the
+/// Warthog) between start and goal (40 m). The clear route zig-zags +/- 2-3 m every 10 m in a
+/// corridor 2 x (1.38 + 0.5..0.7) m wide; trees stand on the straight line wherever the corridor
+/// allows and at the inside of every bend, so a controller that cuts corners (pure pursuit with
+/// the paper's 13.5 m lookahead) hits them.
 inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
   params.validate();
   SimRandom rng(params.seed * 0x2545f4914f6cdd1dULL + 37);
@@ -267,15 +270,17 @@ inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
   field.roughness_amplitude_m = 0.03;
   field.seed = rng.next();
   TerrainWorld world = detail::make_ground(params, field);
+  // Bends of about 50 deg every 10 m: a vehicle turning at 1 rad/s and 3 m/s (a 3 m radius)
+  // stays within 0.35 m of the corner, inside the corridor's slack.
   std::vector<Eigen::Vector2d> waypoints{{0.0, 0.0}};
   double side = rng.uniform() < 0.5 ? -1.0 : 1.0;
-  for (double x = 8.0; x < 39.0; x += 8.0) {
-    waypoints.emplace_back(x + rng.uniform(-1.0, 1.0), side * rng.uniform(3.0, 5.0));
+  for (double x = 10.0; x < 39.0; x += 10.0) {
+    waypoints.emplace_back(x + rng.uniform(-0.5, 0.5), side * rng.uniform(2.0, 3.0));
     side = -side;
   }
   waypoints.emplace_back(40.0, 0.0);
   const std::vector<Eigen::Vector2d> route = detail::densify(waypoints, 0.25);
-  const double half = params.corridor_half_width_m;
+  const double half = params.corridor_half_width_m + rng.uniform(0.5, 0.7);
   detail::LayoutBuilder layout(world, route, half);
   const auto trunk = [&](double x, double y, double gap) {
     return layout.tree(x, y, rng.uniform(0.15, 0.3), rng.uniform(6.0, 12.0), params.tree_canopy, gap);
@@ -285,8 +290,12 @@ inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
     const Eigen::Vector2d in =
         (waypoints[i - 1] - waypoints[i]).normalized() + (waypoints[i + 1] - waypoints[i]).normalized();
     if (in.norm() < 1e-6) continue;
-    const Eigen::Vector2d p = waypoints[i] + in.normalized() * (half + 0.45);
-    trunk(p.x(), p.y(), 0.3);
+    // On the bisector, as close as the corridor allows: |in| = 2 cos(theta / 2) for the
+    // interior angle theta, and a point at distance D is D sin(theta / 2) from both segments.
+    const double r = rng.uniform(0.15, 0.3);
+    const double sin_half = std::sqrt(std::max(1e-6, 1.0 - 0.25 * in.squaredNorm()));
+    const Eigen::Vector2d p = waypoints[i] + in.normalized() * ((half + r + 0.05) / sin_half);
+    layout.tree(p.x(), p.y(), r, rng.uniform(6.0, 12.0), params.tree_canopy, 0.3);
   }
   // The straight line, then the fill.
   for (double x = 3.0; x < 38.0; x += 1.5) trunk(x, rng.uniform(-0.2, 0.2), 0.6);
