@@ -1,10 +1,12 @@
 // The hardware constants against the real VLP-32C calibration file and the published numbers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "offroad/hardware/warthog_vlp32c.hpp"
 #include "offroad_test_data.hpp"
@@ -101,6 +103,37 @@ TEST(WarthogVlp32c, VehicleAndPaperParameters) {
   EXPECT_DOUBLE_EQ(kPaper.mapping_rate_hz, kVlp32c.rotation_rate_hz);
   static_assert(kPaper.lookahead_m() == 13.5, "lookahead T * Vmax = 3 s * 4.5 m/s");
   EXPECT_EQ(kPaper.samples_per_dimension, 10);
+}
+
+}  // namespace
+
+namespace {
+
+// The real RELLIS-3D VLP-32C scan (recorded from a Warthog): every point's elevation lies on one
+// of the 32 constants and every beam is used.
+TEST(WarthogVlp32c, RealScanElevationsFallOnTheBeamAngles) {
+  OFFROAD_REQUIRE_DATA(path, "lidar/rellis3d_vlp32c_000104.bin");
+  std::ifstream in(path, std::ios::binary);
+  std::vector<float> xyzi(37334 * 4);
+  in.read(reinterpret_cast<char*>(xyzi.data()), static_cast<std::streamsize>(xyzi.size() * sizeof(float)));
+  ASSERT_EQ(in.gcount(), static_cast<std::streamsize>(xyzi.size() * sizeof(float)));
+  std::vector<int> per_beam(32, 0);
+  int on_beam = 0;
+  for (std::size_t i = 0; i < xyzi.size(); i += 4) {
+    const double x = xyzi[i], y = xyzi[i + 1], z = xyzi[i + 2];
+    const double e = std::atan2(z, std::hypot(x, y));
+    std::size_t best = 0;
+    for (std::size_t b = 1; b < 32; ++b) {
+      if (std::abs(kVlp32c.elevation_rad[b] - e) < std::abs(kVlp32c.elevation_rad[best] - e)) best = b;
+    }
+    // 0.02 deg: far below the 1/3 deg spacing of the densest beams.
+    if (std::abs(kVlp32c.elevation_rad[best] - e) < 0.02 * 3.14159265358979323846 / 180.0) {
+      ++on_beam;
+      ++per_beam[best];
+    }
+  }
+  EXPECT_GT(on_beam, 37334 * 99 / 100);
+  for (std::size_t b = 0; b < 32; ++b) EXPECT_GT(per_beam[b], 100) << "laser_id " << b;
 }
 
 }  // namespace

@@ -163,7 +163,7 @@ class TerrainWorld {
     // Before the ray reaches the highest ground it cannot hit; after it passes below the lowest
     // it must already have hit (or the origin is under ground: report the entry).
     if (!clip_to_slab(origin.z(), direction.z(), height_min_, height_max_, t0, t1)) return std::nullopt;
-    if (origin.z() < ground_height(origin.x(), origin.y())) return 0.0;
+    if (inside(origin.x(), origin.y()) && origin.z() < ground_height(origin.x(), origin.y())) return 0.0;
 
     const double du = direction.x() * inv_res_, dv = direction.y() * inv_res_;
     const double u0 = (origin.x() - x0_) * inv_res_, v0 = (origin.y() - y0_) * inv_res_;
