@@ -9,7 +9,8 @@ add_executable(offroad_benchmarks
   bench_astar.cpp
   bench_filters.cpp
   bench_costmap.cpp
-  bench_ekf.cpp)
+  bench_ekf.cpp
+  bench_sim.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
 
