@@ -33,6 +33,6 @@ inline std::filesystem::path data_file(const std::string& relative) {
   }
 
 /// Records the seed of a randomized test in its output, so a failure can be replayed.
-#define OFFROAD_PRINT_SEED(seed)                \
+#define OFFROAD_PRINT_SEED(seed)                                 \
   ::testing::Test::RecordProperty("seed", std::to_string(seed)); \
   std::printf("[ seed     ] %llu\n", static_cast<unsigned long long>(seed))
