@@ -19,6 +19,7 @@ option(OFFROAD_BUILD_EXAMPLES "Build the offroad examples and command-line tools
 option(OFFROAD_BUILD_BENCHMARKS "Build offroad_benchmarks (needs Google Benchmark)" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_INSTALL "Generate offroad's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_WARNINGS_AS_ERRORS "Treat compiler warnings as errors in offroad's own targets" OFF)
+option(OFFROAD_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
 
 include(GNUInstallDirs)
 
@@ -78,6 +79,12 @@ if(OFFROAD_BUILD_EXAMPLES)
 endif()
 if(OFFROAD_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(OFFROAD_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "OFFROAD_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- install and package -------------------------------------------------------------------

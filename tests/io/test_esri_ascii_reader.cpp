@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "io_test_helpers.hpp"
@@ -146,6 +147,32 @@ TEST(EsriAsciiReader, MalformedFilesNameFileAndLine) {
   }
   const std::string missing = dir.file("absent.asc");
   expect_parse_error([&] { offroad::read_esri_ascii(missing); }, {missing, "cannot open"});
+}
+
+TEST(EsriAsciiReader, DataMayStartWithNanOrInf) {
+  // Found by fuzz_esri_ascii_reader: a first value "nan" was taken for an unknown keyword.
+  const std::string h = "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n";
+  const std::string nan_first = h + "nan 3\n";
+  const auto a = offroad::parse_esri_ascii(nan_first.data(), nan_first.size());
+  EXPECT_TRUE(std::isnan(a.values(0, 0)));
+  EXPECT_EQ(a.values(0, 1), 3.0f);
+  EXPECT_EQ(a.nodata_cells, 1u);
+  const std::string inf_first = h + "-inf Infinity\n";
+  const auto b = offroad::parse_esri_ascii(inf_first.data(), inf_first.size());
+  EXPECT_EQ(b.values(0, 0), -std::numeric_limits<float>::infinity());
+  EXPECT_EQ(b.values(0, 1), std::numeric_limits<float>::infinity());
+  EXPECT_EQ(b.nodata_cells, 0u);
+}
+
+TEST(EsriAsciiReader, HugeHeaderWithLittleDataIsTruncatedNotAllocated) {
+  // 2^20 x 64 = 2^26 cells declared, 2 values present: the same truncation error as any other
+  // (the reader no longer allocates 256 MB before finding out).
+  const std::string text = "ncols 1048576\nnrows 64\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n";
+  offroad::test::expect_parse_error([&] { offroad::parse_esri_ascii(text.data(), text.size(), "big.asc"); },
+                                    {"big.asc:7:", "truncated grid", "67108864 values declared, only 2 found"});
+  // At the bound: 3 values need at least 5 bytes ("1 2 3").
+  const std::string tight = "ncols 3\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3";
+  EXPECT_EQ(offroad::parse_esri_ascii(tight.data(), tight.size()).values(0, 2), 3.0f);
 }
 
 TEST(EsriAsciiReader, PrefixesNeverCrash) {

@@ -62,7 +62,9 @@ inline EsriAsciiGrid parse_esri_ascii(const void* data, std::size_t size, const 
     if (key.empty()) continue;
     const long here = scanner.line_number();
     const char c = key.front();
-    if ((c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.') {
+    double first_value = 0.0;
+    // "nan" and "inf" are values too (NaN cells count as NODATA), not unknown keywords.
+    if ((c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.' || detail::parse_double(key, first_value)) {
       first_data_line = line;
       first_data_line_number = here;
       break;
@@ -125,7 +127,13 @@ inline EsriAsciiGrid parse_esri_ascii(const void* data, std::size_t size, const 
   // Data: file row r (0 = north) goes to grid row nrows - 1 - r.
   const auto total = static_cast<std::size_t>(ncols * nrows);
   const auto cols = static_cast<std::size_t>(ncols);
-  grid.values.resize(static_cast<Eigen::Index>(nrows), static_cast<Eigen::Index>(ncols));
+  // Each value takes at least one byte and a separator: a header declaring more values than the
+  // data bytes can hold is truncated, and must not make us allocate up to 2^26 cells. Such a grid
+  // is still scanned (not stored) so the error names the same line and count as any truncation.
+  const std::size_t data_bytes =
+      first_data_line_number != 0 ? size - static_cast<std::size_t>(first_data_line.data() - text) : 0;
+  const bool store = total <= (data_bytes + 1) / 2;
+  if (store) grid.values.resize(static_cast<Eigen::Index>(nrows), static_cast<Eigen::Index>(ncols));
   std::size_t read = 0;
   long here = first_data_line_number;
   line = first_data_line;
@@ -146,8 +154,10 @@ inline EsriAsciiGrid parse_esri_ascii(const void* data, std::size_t size, const 
       } else {
         stored = detail::narrow_to_float(value);
       }
-      grid.values(static_cast<Eigen::Index>(static_cast<std::size_t>(nrows) - 1 - file_row),
-                  static_cast<Eigen::Index>(col)) = stored;
+      if (store) {
+        grid.values(static_cast<Eigen::Index>(static_cast<std::size_t>(nrows) - 1 - file_row),
+                    static_cast<Eigen::Index>(col)) = stored;
+      }
       ++read;
     }
   }

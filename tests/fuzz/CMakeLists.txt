@@ -1,0 +1,21 @@
+# libFuzzer targets (clang only; enabled by -DOFFROAD_BUILD_FUZZERS=ON, see docs/robustness.md).
+# Adding a target is one line: offroad_add_fuzzer(<name> fuzz_<name>.cpp), plus a seed corpus in
+# corpus/<name>/ and optionally a dictionary <name>.dict; tests/fuzz/run_fuzzers.sh finds all three.
+
+set(OFFROAD_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+
+# fuzz_<name> from <source>, with the fuzzer and sanitizers, and with offroad's assertions on
+# whatever the build type (a fuzzer must see OFFROAD_ASSERT / eigen_assert fire).
+function(offroad_add_fuzzer name source)
+  set(target "fuzz_${name}")
+  add_executable(${target} ${source})
+  target_link_libraries(${target} PRIVATE offroad::offroad offroad_warnings)
+  target_compile_options(${target} PRIVATE ${OFFROAD_FUZZ_FLAGS} -UNDEBUG)
+  target_link_options(${target} PRIVATE ${OFFROAD_FUZZ_FLAGS})
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/fuzz")
+endfunction()
+
+offroad_add_fuzzer(kitti_reader fuzz_kitti_reader.cpp)
+offroad_add_fuzzer(pcd_reader fuzz_pcd_reader.cpp)
+offroad_add_fuzzer(npy_reader fuzz_npy_reader.cpp)
+offroad_add_fuzzer(esri_ascii_reader fuzz_esri_ascii_reader.cpp)

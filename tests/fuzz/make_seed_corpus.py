@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""Writes the tiny synthetic seed corpus in tests/fuzz/corpus/<target>/ (valid and invalid
+inputs made up here; never real data). Rerun after editing; the output is committed."""
+import os
+import shutil
+import struct
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def f32(*values):
+    return struct.pack("<%df" % len(values), *values)
+
+
+def kitti():
+    nan, inf = float("nan"), float("inf")
+    return {
+        "one_point.bin": f32(1.5, -2.0, 0.25, 7.0),
+        "three_points_one_zero.bin": f32(1, 2, 3, 0.5, 0, 0, 0, 9, -4, 5.5, 1e3, 0),
+        "non_finite.bin": f32(nan, 1, 2, 0, inf, -inf, 0, 1, 0, 0, -0.0, 3),
+        "all_zero.bin": f32(0, 0, 0, 0, 0, 0, 0, 1),
+        "empty.bin": b"",
+        "truncated.bin": f32(1, 2, 3, 4, 5, 6)[:-3],
+    }
+
+
+def pcd_header(fields, sizes, types, n, kind, counts=None, extra=""):
+    h = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+    h += "FIELDS " + " ".join(fields) + "\nSIZE " + " ".join(map(str, sizes)) + "\n"
+    h += "TYPE " + " ".join(types) + "\n"
+    if counts:
+        h += "COUNT " + " ".join(map(str, counts)) + "\n"
+    h += extra
+    h += "WIDTH %d\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS %d\nDATA %s\n" % (n, n, kind)
+    return h.encode()
+
+
+def pcd():
+    xyzi = ["x", "y", "z", "intensity"]
+    out = {
+        "ascii_xyzi.pcd": pcd_header(xyzi, [4] * 4, "FFFF", 3, "ascii")
+        + b"1 2 3 0.5\n0 0 0 1\n-1.5e2 nan inf 7\n",
+        "ascii_crlf_comments.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 2, "ascii").replace(b"\n", b"\r\n")
+        + b"1 2 3\r\n\r\n+4 5 -6\r\n",
+        "binary_xyzi.pcd": pcd_header(xyzi, [4] * 4, "FFFF", 2, "binary") + f32(1, 2, 3, 4, 0, 0, 0, 5),
+        "binary_mixed_types.pcd": pcd_header(["z", "rgb", "x", "ring", "y", "intensity"], [8, 4, 4, 2, 8, 1],
+                                             ["F", "U", "F", "U", "F", "U"], 1, "binary", counts=[1, 1, 1, 2, 1, 1])
+        + struct.pack("<dIfHHdB", 3.0, 0xff00ff, 1.0, 5, 6, 2.0, 200),
+        "binary_nan_point.pcd": pcd_header(xyzi, [4] * 4, "FFFF", 2, "binary")
+        + f32(float("nan"), float("nan"), float("nan"), 0, 1, 1, 1, 1),
+        "v05_points_only.pcd": b"VERSION .5\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n",
+        "empty_cloud.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 0, "binary"),
+        "bad_missing_z.pcd": pcd_header(["x", "y"], [4, 4], "FF", 1, "ascii") + b"1 2\n",
+        "bad_compressed.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 1, "binary_compressed") + b"\0" * 12,
+        "bad_truncated_binary.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 2, "binary") + f32(1, 2, 3, 4),
+        "bad_too_many_ascii.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 1, "ascii") + b"1 2 3\n4 5 6\n",
+    }
+    return out
+
+
+def npy(dict_text, data, major=1):
+    d = dict_text.encode()
+    pre = 10 if major == 1 else 12
+    pad = (64 - (pre + len(d) + 1) % 64) % 64
+    d += b" " * pad + b"\n"
+    length = struct.pack("<H", len(d)) if major == 1 else struct.pack("<I", len(d))
+    return b"\x93NUMPY" + bytes([major, 0]) + length + d + data
+
+
+def npys():
+    return {
+        "grid_2x3.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", f32(*range(6))),
+        "vector_4.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (4,), }",
+                            f32(1, float("nan"), float("inf"), -0.0)),
+        "v2_grid_1x1.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 1), }", f32(2.5), major=2),
+        "empty_0x5.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 5), }", b""),
+        "bad_dtype_f8.npy": npy("{'descr': '<f8', 'fortran_order': False, 'shape': (1, 1), }", b"\0" * 8),
+        "bad_fortran.npy": npy("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 2), }", f32(1, 2, 3, 4)),
+        "bad_3d.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 1, 1), }", f32(1)),
+        "bad_short_data.npy": npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }", f32(1, 2, 3)),
+    }
+
+
+def esri():
+    h = "ncols 3\nnrows 2\nxllcorner 100.5\nyllcorner -20\ncellsize 0.5\nNODATA_value -9999\n"
+    return {
+        "grid_3x2.asc": (h + "1 2 3\n4 -9999 6\n").encode(),
+        "centres_wrapped.asc": b"NCOLS 2\r\nNROWS 2\r\nXLLCENTER 0\r\nYLLCENTER 0\r\nCELLSIZE 1e1\r\n"
+        b"1.5 2.5\r\n3.5\r\n4.5\r\n",
+        "no_nodata_line.asc": b"ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 2\n-9999\n",
+        "nan_and_inf.asc": b"ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nnodata_value 0\nnan 1e40\n",
+        "bad_unknown_key.asc": b"ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ndx 1\n5\n",
+        "bad_too_few.asc": (h + "1 2 3\n4\n").encode(),
+        "bad_cellsize.asc": b"ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 0\n5\n",
+    }
+
+
+def main():
+    for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
+                          ("esri_ascii_reader", esri())):
+        folder = os.path.join(HERE, "corpus", target)
+        shutil.rmtree(folder, ignore_errors=True)
+        os.makedirs(folder)
+        for name, content in files.items():
+            with open(os.path.join(folder, name), "wb") as f:
+                f.write(content)
+
+
+if __name__ == "__main__":
+    main()
