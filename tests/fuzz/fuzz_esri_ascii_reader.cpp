@@ -29,11 +29,10 @@ bool lower_equals(std::string_view a, const char* b) {
   return i == a.size() && b[i] == '\0';
 }
 
-float expected_float(double v) {
-  if (v > static_cast<double>(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
-  if (v < -static_cast<double>(std::numeric_limits<float>::max())) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
-}
+// IEEE round-to-nearest, overflowing to +-inf: defined for clang (its float range includes
+// +-inf, so -fsanitize=float-cast-overflow does not apply), an independent reference for the
+// reader's narrow_to_float.
+float expected_float(double v) { return static_cast<float>(v); }
 
 }  // namespace
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Writes the tiny synthetic seed corpus in tests/fuzz/corpus/<target>/ (valid and invalid
-inputs made up here; never real data). Rerun after editing; the output is committed."""
+inputs made up here; never real data). Rerun after editing; the output is committed.
+Files named regress_* are inputs the fuzzers once found (fixed since); they are kept as they are."""
 import os
-import shutil
 import struct
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -99,8 +99,10 @@ def main():
     for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
                           ("esri_ascii_reader", esri())):
         folder = os.path.join(HERE, "corpus", target)
-        shutil.rmtree(folder, ignore_errors=True)
-        os.makedirs(folder)
+        os.makedirs(folder, exist_ok=True)
+        for old in os.listdir(folder):
+            if not old.startswith("regress_"):
+                os.remove(os.path.join(folder, old))
         for name, content in files.items():
             with open(os.path.join(folder, name), "wb") as f:
                 f.write(content)

@@ -205,6 +205,39 @@ TEST(PcdReader, BinaryIntegerIntensityAndDoubleXyz) {
   EXPECT_EQ(read.cloud.intensity(1), 12.0f);
 }
 
+TEST(PcdReader, FloatMaxTextAndDoublesRoundToNearestFloat) {
+  // Found by fuzz_pcd_reader: "3.40282347e+38" (FLT_MAX printed with %.9g) read back as -inf.
+  // Doubles below FLT_MAX + half an ulp (2^128 - 2^103) round to FLT_MAX; from there on, inf.
+  const float kMax = std::numeric_limits<float>::max();
+  const float kInf = std::numeric_limits<float>::infinity();
+  const std::string text =
+      "FIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nWIDTH 3\nDATA ascii\n"
+      "3.40282347e+38 -3.40282347e+38 3.4028235677973362e38 -3.4028235677973362e38\n"
+      "3.4028235677973366e38 -3.4028235677973366e38 1e39 -1e39\n"
+      "1 2 3 3.4028234663852886e38\n";
+  const auto read = offroad::parse_pcd(text.data(), text.size());
+  ASSERT_EQ(read.cloud.size(), 3u);
+  const float expected[3][4] = {{kMax, -kMax, kMax, -kMax}, {kInf, -kInf, kInf, -kInf}, {1, 2, 3, kMax}};
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    for (Eigen::Index k = 0; k < 4; ++k) EXPECT_EQ(read.cloud.points()(i, k), expected[i][k]) << i << ", " << k;
+  }
+  EXPECT_EQ(read.stats.non_finite_points, 1u);
+}
+
+TEST(PcdReader, PlusMinusIsNotANumber) {
+  // Found by fuzz_esri_ascii_reader (same number parser): "+-5" was read as -5.
+  for (const char* value : {"+-5", "++5", "+-inf", "+-nan", "+"}) {
+    SCOPED_TRACE(value);
+    const std::string text =
+        std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 ") + value + "\n";
+    offroad::test::expect_parse_error([&] { offroad::parse_pcd(text.data(), text.size(), "pm.pcd"); },
+                                      {"pm.pcd:6:", "is not a number"});
+  }
+  const std::string minus_zero = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH -0\nDATA ascii\n";
+  offroad::test::expect_parse_error([&] { offroad::parse_pcd(minus_zero.data(), minus_zero.size(), "mz.pcd"); },
+                                    {"mz.pcd:4:", "WIDTH must be a non-negative integer"});
+}
+
 TEST(PcdReader, EmptyCloudIsValid) {
   const std::string text = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n";
   EXPECT_TRUE(offroad::parse_pcd(text.data(), text.size()).cloud.empty());

@@ -94,8 +94,12 @@ inline std::string_view next_token(std::string_view line, std::size_t& pos) {
 /// Parses the whole token as a decimal floating-point number (locale independent; "nan" and
 /// "inf" accepted, a leading '+' too). False for anything else.
 inline bool parse_double(std::string_view token, double& value) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  if (token.empty() || token.front() == '+') return false;
+  if (!token.empty() && token.front() == '+') {
+    token.remove_prefix(1);
+    // from_chars takes a '-': "+-5" must not pass as -5.
+    if (!token.empty() && (token.front() == '+' || token.front() == '-')) return false;
+  }
+  if (token.empty()) return false;
   const char* end = token.data() + token.size();
   const auto result = std::from_chars(token.data(), end, value);
   if (result.ec == std::errc::result_out_of_range) {
@@ -114,6 +118,7 @@ inline bool parse_double(std::string_view token, double& value) {
 /// Parses the whole token as a non-negative decimal integer that fits in int64.
 inline bool parse_count(std::string_view token, std::int64_t& value) {
   if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+  if (!token.empty() && token.front() == '-') return false;  // "-0" and "+-0" are not counts
   const char* end = token.data() + token.size();
   const auto result = std::from_chars(token.data(), end, value);
   return !token.empty() && result.ec == std::errc() && result.ptr == end && value >= 0;
@@ -141,11 +146,18 @@ inline std::string quoted(std::string_view token) {
   return out + "'";
 }
 
-/// A double narrowed to float without undefined behaviour: out-of-range values become +-inf.
+/// A double narrowed to float with IEEE round-to-nearest and no undefined behaviour: values
+/// that round to +-FLT_MAX give +-FLT_MAX (so "3.40282347e+38", FLT_MAX printed with 9 digits,
+/// reads back as FLT_MAX, not inf), only those at or beyond FLT_MAX + half an ulp become +-inf.
 inline float narrow_to_float(double value) {
   constexpr double kMax = static_cast<double>(std::numeric_limits<float>::max());
-  if (value > kMax) return std::numeric_limits<float>::infinity();
-  if (value < -kMax) return -std::numeric_limits<float>::infinity();
+  constexpr double kHalfUlp = kMax / 16777215.0 / 2.0;  // FLT_MAX = (2^24 - 1) ulp; exact in double
+  constexpr double kOverflow = kMax + kHalfUlp;         // 2^128 - 2^103: the first value rounding to inf
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  if (value >= kOverflow) return kInf;
+  if (value <= -kOverflow) return -kInf;
+  if (value > kMax) return std::numeric_limits<float>::max();
+  if (value < -kMax) return -std::numeric_limits<float>::max();
   return static_cast<float>(value);
 }
 
