@@ -18,3 +18,4 @@ function(offroad_add_test folder)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(control)
