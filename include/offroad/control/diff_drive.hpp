@@ -130,6 +130,21 @@ class DiffDrive {
     }
   }
 
+  /// Slopes of control_bounds() in the state: a bound set by the rate limit moves one-for-one
+  /// with the previous command; an absolute limit does not move.
+  void control_bounds_jacobians(const State& x, Eigen::Matrix<Scalar, kControlDim, kStateDim>& dlower,
+                                Eigen::Matrix<Scalar, kControlDim, kStateDim>& dupper) const {
+    dlower.setZero();
+    dupper.setZero();
+    for (int j = 0; j < kControlDim; ++j) {
+      const Scalar last = x(kLastSpeed + j);
+      const Scalar low = last - max_change_(j);
+      const Scalar high = last + max_change_(j);
+      if (low > min_(j) && low < max_(j)) dlower(j, kLastSpeed + j) = Scalar(1);
+      if (high > min_(j) && high < max_(j)) dupper(j, kLastSpeed + j) = Scalar(1);
+    }
+  }
+
   Scalar dt() const noexcept { return dt_; }
   const DiffDriveParams& params() const noexcept { return params_; }
   /// Absolute command limits (speed, yaw rate).

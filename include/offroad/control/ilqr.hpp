@@ -9,7 +9,8 @@
 ///     differences otherwise) and take the user cost's quadratic expansion along it;
 ///  3. backward pass: at every step solve the box-constrained QP on Quu + mu*I by projected
 ///     Newton (Tassa 2014) for the feed-forward step, and take feedback gains on the free
-///     subspace only (rows of clamped controls are zero);
+///     subspace only; a clamped control's row follows its bound (zero for a fixed box, the
+///     bound's slope for a state-dependent one such as a rate limit);
 ///  4. forward pass with a backtracking line search on the expected-vs-actual cost reduction;
 ///  5. Levenberg-Marquardt regularisation mu grows (quadratically) on a failed backward pass or
 ///     line search and shrinks on success.
@@ -20,6 +21,9 @@
 ///   void step(const State& x, const Control& u, State& x_next) const;          // discrete step
 ///   optional: void jacobians(const State& x, const Control& u, StateMatrix& A, InputMatrix& B) const;
 ///   optional: void control_bounds(const State& x, Control& lower, Control& upper) const;
+///   optional: void control_bounds_jacobians(const State& x, GainMatrix& dlower_dx, GainMatrix& dupper_dx) const;
+///             (slopes of state-dependent bounds such as rate limits; without it the box is
+///             treated as locally constant, as in Tassa 2014)
 /// Cost concept (`Cost`), k = 0 .. horizon-1 for stages and k = horizon for the terminal term:
 ///   Scalar stage_cost(int k, const State& x, const Control& u) const;
 ///   void stage_expansion(int k, const State& x, const Control& u, CostExpansion<...>& e) const;
@@ -86,7 +90,10 @@ enum class ILQRStatus {
   kConverged,             ///< cost change, predicted change or gradient below tolerance
   kMaxIterations,         ///< iteration cap reached; best trajectory so far kept
   kTimeBudget,            ///< time budget used up; best trajectory so far kept
-  kRegularizationLimit,   ///< mu exceeded its maximum: no descent found (diverging / ill-posed problem)
+  kStalled,               ///< no step lowers the cost even with mu at its maximum: a (non-smooth)
+                          ///< local minimum; the best trajectory found is kept and usable
+  kRegularizationLimit,   ///< backward pass failed up to the maximum mu (broken model or cost, NaN
+                          ///< derivatives, non-convex Quu): nothing usable
   kNonFiniteCost,         ///< the initial rollout's cost is NaN or infinite (bad reference, overflow)
   kNonFiniteInput,        ///< x0 contains NaN or Inf
   kInvalidHorizon,        ///< horizon outside [1, N]
@@ -98,6 +105,7 @@ inline const char* to_string(ILQRStatus status) noexcept {
     case ILQRStatus::kConverged: return "converged";
     case ILQRStatus::kMaxIterations: return "max_iterations";
     case ILQRStatus::kTimeBudget: return "time_budget";
+    case ILQRStatus::kStalled: return "stalled";
     case ILQRStatus::kRegularizationLimit: return "regularization_limit";
     case ILQRStatus::kNonFiniteCost: return "non_finite_cost";
     case ILQRStatus::kNonFiniteInput: return "non_finite_input";
@@ -117,11 +125,11 @@ struct ILQRResult {
   double gradient_norm = 0;       ///< last max |k_i| / (|u_i| + 1)
   double solve_time_s = 0;
 
-  /// True when the returned trajectory is a finite, bound-respecting rollout that the solver
-  /// stands behind (converged, or stopped early by the cap or the budget).
+  /// True when the returned trajectory is a finite, bound-respecting rollout no worse than the
+  /// initial guess (converged, stalled, or stopped early by the cap or the budget).
   bool usable() const noexcept {
     return status == ILQRStatus::kConverged || status == ILQRStatus::kMaxIterations ||
-           status == ILQRStatus::kTimeBudget;
+           status == ILQRStatus::kTimeBudget || status == ILQRStatus::kStalled;
   }
 };
 
@@ -154,6 +162,15 @@ struct HasControlBounds<D, std::void_t<decltype(std::declval<const D&>().control
                                std::declval<const Eigen::Matrix<typename D::Scalar, D::kStateDim, 1>&>(),
                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, 1>&>(),
                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, 1>&>()))>>
+    : std::true_type {};
+
+template <typename D, typename = void>
+struct HasBoundJacobians : std::false_type {};
+template <typename D>
+struct HasBoundJacobians<D, std::void_t<decltype(std::declval<const D&>().control_bounds_jacobians(
+                                std::declval<const Eigen::Matrix<typename D::Scalar, D::kStateDim, 1>&>(),
+                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, D::kStateDim>&>(),
+                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, D::kStateDim>&>()))>>
     : std::true_type {};
 
 /// Projected-Newton solver for min 0.5 x'Hx + g'x s.t. lower <= x <= upper (Tassa 2014, Alg. 1),
@@ -301,6 +318,7 @@ class ILQR {
   static constexpr std::size_t kSize = static_cast<std::size_t>(N);
   static constexpr bool kHasAnalyticJacobians = detail::HasJacobians<Dynamics>::value;
   static constexpr bool kHasControlBounds = detail::HasControlBounds<Dynamics>::value;
+  static constexpr bool kHasBoundJacobians = detail::HasBoundJacobians<Dynamics>::value;
 
   static_assert(std::is_floating_point_v<Scalar>, "ILQR needs a floating-point Scalar");
   static_assert(kStateDim >= 1 && kControlDim >= 1, "ILQR needs fixed, positive state and control sizes");
@@ -433,7 +451,7 @@ class ILQR {
           break;
         }
       } else if (!increase(mu, delta)) {
-        result_.status = ILQRStatus::kRegularizationLimit;
+        result_.status = ILQRStatus::kStalled;
         break;
       }
     }
@@ -562,6 +580,9 @@ class ILQR {
       if constexpr (kHasControlBounds) {
         dynamics_.control_bounds(states_[idx(k)], lower_[idx(k)], upper_[idx(k)]);
       }
+      if constexpr (kHasBoundJacobians) {
+        dynamics_.control_bounds_jacobians(states_[idx(k)], dlower_[idx(k)], dupper_[idx(k)]);
+      }
     }
     cost_.terminal_expansion(horizon_, states_[idx(horizon_)], terminal_);
   }
@@ -596,11 +617,24 @@ class ILQR {
                            static_cast<Scalar>(params_.box_qp_tolerance))) {
           return false;
         }
-        GainMatrix rhs = qux;
+        // A clamped control follows its bound: du_c = G_c dx, with G_c the bound's slope in x
+        // (zero for a fixed box, 1 on the previous-command component for a rate limit). The free
+        // controls are optimal given that: K_f = -Quu_ff^-1 (Qux_f + Quu_fc G_c).
+        GainMatrix bound_slope = GainMatrix::Zero();
+        if constexpr (kHasBoundJacobians) {
+          for (int j = 0; j < kControlDim; ++j) {
+            if (!box_qp_.clamped(j)) continue;
+            bound_slope.row(j) = kff(j) <= lower(j) ? dlower_[i].row(j) : dupper_[i].row(j);
+          }
+        }
+        GainMatrix rhs = qux + quu_reg * bound_slope;
         for (int j = 0; j < kControlDim; ++j) {
           if (box_qp_.clamped(j)) rhs.row(j).setZero();
         }
         K = -box_qp_.factor.solve(rhs);
+        for (int j = 0; j < kControlDim; ++j) {
+          if (box_qp_.clamped(j)) K.row(j) = bound_slope.row(j);
+        }
       } else {
         llt_.compute(quu_reg);
         if (llt_.info() != Eigen::Success) return false;
@@ -664,6 +698,8 @@ class ILQR {
   std::array<Expansion, kSize> expansions_;
   std::array<Control, kSize> lower_;
   std::array<Control, kSize> upper_;
+  std::array<GainMatrix, kSize> dlower_;
+  std::array<GainMatrix, kSize> dupper_;
   Expansion terminal_;
   Scalar dv1_ = Scalar(0);
   Scalar dv2_ = Scalar(0);
