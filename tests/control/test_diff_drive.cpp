@@ -30,8 +30,7 @@ TYPED_TEST_SUITE(DiffDriveTyped, Scalars);
 struct ArcPose {
   long double x, y, yaw;
 };
-ArcPose closed_form_arc(long double x0, long double y0, long double yaw0, long double v, long double w,
-                        long double t) {
+ArcPose closed_form_arc(long double x0, long double y0, long double yaw0, long double v, long double w, long double t) {
   if (w == 0.0L) return {x0 + v * t * std::cos(yaw0), y0 + v * t * std::sin(yaw0), yaw0};
   // r (sin(a + wt) - sin a) written as a product, which stays accurate for tiny w (huge r).
   const long double r = v / w;
@@ -134,8 +133,8 @@ TEST(DiffDrive, ControlBoxCombinesAbsoluteAndRateLimits) {
   p.max_speed_mps = 4.5;
   p.min_speed_mps = -1.0;
   p.max_yaw_rate_radps = 2.0;
-  p.max_accel_mps2 = 2.0;       // 0.1 m/s per 0.05 s step
-  p.max_yaw_accel_radps2 = 4.0; // 0.2 rad/s per step
+  p.max_accel_mps2 = 2.0;        // 0.1 m/s per 0.05 s step
+  p.max_yaw_accel_radps2 = 4.0;  // 0.2 rad/s per step
   const offroad::DiffDrive<double> model(p);
   Eigen::Matrix<double, 5, 1> x;
   Eigen::Vector2d lo, hi;

@@ -261,8 +261,8 @@ TEST(Tracker, InterpolatesBetweenReferencePoses) {
   const auto ref = make_reference<double>({0, 0, 0}, {{3.0, 0.6, 10.0}});
   PlantPose pose{0, 0, 0};
   pose = drive(pose, 3.0, 0.6, 0.5 * kDt);
-  const auto cmd = tracker->command({double(pose.x), double(pose.y), double(pose.yaw)}, ref.poses, ref.controls,
-                                    0.5 * kDt);
+  const auto cmd =
+      tracker->command({double(pose.x), double(pose.y), double(pose.yaw)}, ref.poses, ref.controls, 0.5 * kDt);
   ASSERT_EQ(cmd.status, TrackerStatus::kSolved);
   EXPECT_NEAR(cmd.speed_mps, 3.0, 0.02);
   EXPECT_NEAR(cmd.yaw_rate_radps, 0.6, 0.02);
@@ -311,7 +311,8 @@ TEST(TrackerFailure, NanReferenceFallsBackToThePreviousPlan) {
   // A NaN elapsed time or pose: same fallback, never a NaN command.
   const auto f3 = tracker->command({0.45, 0.2, 0}, ref.poses, ref.controls, std::numeric_limits<double>::quiet_NaN());
   EXPECT_EQ(f3.status, TrackerStatus::kFallbackPrevious);
-  const auto f4 = tracker->command({std::numeric_limits<double>::quiet_NaN(), 0.2, 0}, ref.poses, ref.controls, 4 * kDt);
+  const auto f4 =
+      tracker->command({std::numeric_limits<double>::quiet_NaN(), 0.2, 0}, ref.poses, ref.controls, 4 * kDt);
   EXPECT_EQ(f4.solver.status, offroad::ILQRStatus::kNonFiniteInput);
   EXPECT_TRUE(std::isfinite(f4.speed_mps) && std::isfinite(f4.yaw_rate_radps));
   EXPECT_EQ(tracker->failures(), 4);
@@ -365,8 +366,8 @@ TEST(Tracker, SolvesWithoutAllocating) {
   const long before = g_allocations.load();
   int solved = 0;
   for (int i = 1; i < 40; ++i) {
-    const auto cmd = tracker->command({double(pose.x), double(pose.y), double(pose.yaw)}, ref.poses, ref.controls,
-                                      i * kDt);
+    const auto cmd =
+        tracker->command({double(pose.x), double(pose.y), double(pose.yaw)}, ref.poses, ref.controls, i * kDt);
     solved += cmd.status == TrackerStatus::kSolved ? 1 : 0;
     pose = drive(pose, cmd.speed_mps, cmd.yaw_rate_radps, kDt);
   }

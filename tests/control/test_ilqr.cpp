@@ -136,8 +136,7 @@ TYPED_TEST_SUITE(ILQRLinearQuadratic, Scalars);
 
 template <typename Model, typename S>
 void set_random_system(Model& model, QuadraticCost<S, 4, 2>& cost, std::mt19937& rng, Eigen::Matrix4d& A,
-                       Eigen::Matrix<double, 4, 2>& B, Eigen::Matrix4d& Q, Eigen::Matrix2d& R,
-                       Eigen::Matrix4d& Qf) {
+                       Eigen::Matrix<double, 4, 2>& B, Eigen::Matrix4d& Q, Eigen::Matrix2d& R, Eigen::Matrix4d& Qf) {
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   // A slightly unstable system (spectral radius ~1.05), so the optimal gains matter.
   for (int i = 0; i < 4; ++i) {
@@ -192,8 +191,8 @@ void check_against_riccati(std::uint32_t seed, double tolerance, int max_iterati
       worst_u = std::max(worst_u, (solver->control(k).template cast<double>() - reference.u[i]).cwiseAbs().maxCoeff());
       worst_x = std::max(worst_x, (solver->state(k).template cast<double>() - reference.x[i]).cwiseAbs().maxCoeff());
       // ILQR's feedback is u = u_bar + K dx, Riccati's u = -K x.
-      worst_gain = std::max(worst_gain,
-                            (solver->gain(k).template cast<double>() + reference.K[i]).cwiseAbs().maxCoeff());
+      worst_gain =
+          std::max(worst_gain, (solver->gain(k).template cast<double>() + reference.K[i]).cwiseAbs().maxCoeff());
     }
     EXPECT_LT(worst_u, tolerance) << "trial " << trial;
     EXPECT_LT(worst_x, tolerance) << "trial " << trial;
@@ -280,8 +279,7 @@ void check_box_qp(std::uint32_t seed) {
     Eigen::Matrix<double, M, M> L;
     for (int i = 0; i < M; ++i)
       for (int j = 0; j < M; ++j) L(i, j) = uni(rng);
-    const Eigen::Matrix<double, M, M> H =
-        L * L.transpose() + 0.05 * Eigen::Matrix<double, M, M>::Identity();
+    const Eigen::Matrix<double, M, M> H = L * L.transpose() + 0.05 * Eigen::Matrix<double, M, M>::Identity();
     Eigen::Matrix<double, M, 1> g, lo, hi;
     for (int i = 0; i < M; ++i) {
       g(i) = 3.0 * uni(rng);

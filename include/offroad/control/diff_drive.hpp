@@ -28,12 +28,12 @@ namespace offroad {
 /// Vehicle limits and the control period. Defaults: the Clearpath Warthog's 4.5 m/s top speed;
 /// the yaw-rate and acceleration limits are conservative assumptions (not from the paper).
 struct DiffDriveParams {
-  double dt_s = 0.05;                  ///< control period (one ILQR step)
-  double max_speed_mps = 4.5;          ///< forward speed limit
-  double min_speed_mps = 0.0;          ///< reverse limit (<= 0); negative allows reversing
-  double max_yaw_rate_radps = 2.0;     ///< |omega| limit
-  double max_accel_mps2 = 3.0;         ///< |dv/dt| limit
-  double max_yaw_accel_radps2 = 6.0;   ///< |d omega/dt| limit
+  double dt_s = 0.05;                 ///< control period (one ILQR step)
+  double max_speed_mps = 4.5;         ///< forward speed limit
+  double min_speed_mps = 0.0;         ///< reverse limit (<= 0); negative allows reversing
+  double max_yaw_rate_radps = 2.0;    ///< |omega| limit
+  double max_accel_mps2 = 3.0;        ///< |dv/dt| limit
+  double max_yaw_accel_radps2 = 6.0;  ///< |d omega/dt| limit
 
   void validate() const {
     require(dt_s > 0 && std::isfinite(dt_s), "dt_s", "must be finite and > 0");
@@ -156,7 +156,8 @@ class DiffDrive {
   /// sin(a) / a, with its Taylor series near 0 (truncation error < 1e-12 for |a| < 0.1).
   static Scalar sinc(Scalar a) {
     const Scalar a2 = a * a;
-    if (std::abs(a) < Scalar(0.1)) return Scalar(1) - a2 / Scalar(6) * (Scalar(1) - a2 / Scalar(20) * (Scalar(1) - a2 / Scalar(42)));
+    if (std::abs(a) < Scalar(0.1))
+      return Scalar(1) - a2 / Scalar(6) * (Scalar(1) - a2 / Scalar(20) * (Scalar(1) - a2 / Scalar(42)));
     return std::sin(a) / a;
   }
   /// d sinc / da = (a cos a - sin a) / a^2, with its series near 0 (where the quotient cancels
@@ -164,7 +165,8 @@ class DiffDrive {
   static Scalar sinc_derivative(Scalar a) {
     const Scalar a2 = a * a;
     if (std::abs(a) < Scalar(0.1)) {
-      return -a / Scalar(3) * (Scalar(1) - a2 / Scalar(10) * (Scalar(1) - a2 / Scalar(28) * (Scalar(1) - a2 / Scalar(54))));
+      return -a / Scalar(3) *
+             (Scalar(1) - a2 / Scalar(10) * (Scalar(1) - a2 / Scalar(28) * (Scalar(1) - a2 / Scalar(54))));
     }
     return (a * std::cos(a) - std::sin(a)) / a2;
   }

@@ -32,10 +32,10 @@ namespace offroad {
 struct DiffDriveCostParams {
   double position_weight = 20.0;
   double heading_weight = 4.0;
-  double speed_weight = 0.2;            ///< effort: (v - v_nominal)^2
-  double yaw_rate_weight = 0.2;         ///< effort: (omega - omega_nominal)^2
-  double accel_weight = 0.02;           ///< rate: (dv/dt)^2
-  double yaw_accel_weight = 0.01;       ///< rate: (d omega/dt)^2
+  double speed_weight = 0.2;       ///< effort: (v - v_nominal)^2
+  double yaw_rate_weight = 0.2;    ///< effort: (omega - omega_nominal)^2
+  double accel_weight = 0.02;      ///< rate: (dv/dt)^2
+  double yaw_accel_weight = 0.01;  ///< rate: (d omega/dt)^2
   double terminal_position_weight = 20.0;
   double terminal_heading_weight = 4.0;
 

@@ -50,9 +50,12 @@ enum class TrackerStatus {
 
 inline const char* to_string(TrackerStatus status) noexcept {
   switch (status) {
-    case TrackerStatus::kSolved: return "solved";
-    case TrackerStatus::kFallbackPrevious: return "fallback_previous";
-    case TrackerStatus::kFallbackStop: return "fallback_stop";
+    case TrackerStatus::kSolved:
+      return "solved";
+    case TrackerStatus::kFallbackPrevious:
+      return "fallback_previous";
+    case TrackerStatus::kFallbackStop:
+      return "fallback_stop";
   }
   return "unknown";
 }
@@ -135,10 +138,10 @@ class DiffDriveTracker {
       Cost& cost = solver_.cost();
       for (int k = 0; k <= horizon; ++k) {
         const auto i = static_cast<std::size_t>(first + k);
-        cost.set_reference_pose(k, fraction > Scalar(0) ? interpolate(poses[i], poses[i + 1], fraction)
-                                                        : Pose{static_cast<Scalar>(poses[i].x),
-                                                               static_cast<Scalar>(poses[i].y),
-                                                               static_cast<Scalar>(poses[i].yaw)});
+        cost.set_reference_pose(k, fraction > Scalar(0)
+                                       ? interpolate(poses[i], poses[i + 1], fraction)
+                                       : Pose{static_cast<Scalar>(poses[i].x), static_cast<Scalar>(poses[i].y),
+                                              static_cast<Scalar>(poses[i].yaw)});
         if (k < horizon) {
           // Controls are piecewise constant over each step: take the one in force at this time.
           cost.set_nominal_control(k, detail::control_of<Scalar>(controls[i]));
@@ -149,9 +152,8 @@ class DiffDriveTracker {
       const int shift = steps_since_solution_ + 1;
       for (int k = 0; k < horizon; ++k) {
         const int from = k + shift;
-        solver_.set_control(k, has_solution_ && from < previous_horizon_
-                                   ? previous_[static_cast<std::size_t>(from)]
-                                   : cost.nominal_control(k));
+        solver_.set_control(k, has_solution_ && from < previous_horizon_ ? previous_[static_cast<std::size_t>(from)]
+                                                                         : cost.nominal_control(k));
       }
     }
 

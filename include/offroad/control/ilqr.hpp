@@ -32,6 +32,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <array>
@@ -49,20 +50,20 @@ namespace offroad {
 
 /// Solver settings. Tolerances are relative where noted; times in seconds.
 struct ILQRParams {
-  int max_iterations = 50;            ///< iteration cap (forward passes attempted)
-  double cost_tolerance = 1e-6;       ///< stop when an accepted step lowers the cost by < this * max(1, cost)
-  double gradient_tolerance = 1e-5;   ///< stop when max |k_i| / (|u_i| + 1) < this (with mu at its floor)
-  double time_budget_s = 0.0;         ///< wall-clock budget per solve; 0 = unlimited
-  double regularization_init = 0.0;   ///< mu at the start of a solve
-  double regularization_min = 1e-6;   ///< below this mu snaps to 0
-  double regularization_max = 1e10;   ///< above this the solve stops with kRegularizationLimit
-  double regularization_factor = 1.6; ///< base of the quadratic mu schedule (Tassa 2012), > 1
-  int line_search_steps = 10;         ///< step sizes tried: 1, f, f^2, ...
-  double line_search_factor = 0.5;    ///< f in (0, 1)
-  double min_reduction_ratio = 1e-4;  ///< accept a step when actual / expected reduction exceeds this
-  double finite_difference_step = 0;  ///< relative step for numerical Jacobians; 0 = cbrt(epsilon)
-  int box_qp_max_iterations = 30;     ///< projected-Newton iterations per step
-  double box_qp_tolerance = 1e-10;    ///< free-gradient norm at which the box QP stops
+  int max_iterations = 50;             ///< iteration cap (forward passes attempted)
+  double cost_tolerance = 1e-6;        ///< stop when an accepted step lowers the cost by < this * max(1, cost)
+  double gradient_tolerance = 1e-5;    ///< stop when max |k_i| / (|u_i| + 1) < this (with mu at its floor)
+  double time_budget_s = 0.0;          ///< wall-clock budget per solve; 0 = unlimited
+  double regularization_init = 0.0;    ///< mu at the start of a solve
+  double regularization_min = 1e-6;    ///< below this mu snaps to 0
+  double regularization_max = 1e10;    ///< above this the solve stops with kRegularizationLimit
+  double regularization_factor = 1.6;  ///< base of the quadratic mu schedule (Tassa 2012), > 1
+  int line_search_steps = 10;          ///< step sizes tried: 1, f, f^2, ...
+  double line_search_factor = 0.5;     ///< f in (0, 1)
+  double min_reduction_ratio = 1e-4;   ///< accept a step when actual / expected reduction exceeds this
+  double finite_difference_step = 0;   ///< relative step for numerical Jacobians; 0 = cbrt(epsilon)
+  int box_qp_max_iterations = 30;      ///< projected-Newton iterations per step
+  double box_qp_tolerance = 1e-10;     ///< free-gradient norm at which the box QP stops
 
   /// Throws InvalidParameter naming the first offending field.
   void validate() const {
@@ -78,8 +79,7 @@ struct ILQRParams {
     require(line_search_steps >= 1, "line_search_steps", "must be at least 1");
     require(line_search_factor > 0 && line_search_factor < 1, "line_search_factor", "must be in (0, 1)");
     require(min_reduction_ratio >= 0 && min_reduction_ratio < 1, "min_reduction_ratio", "must be in [0, 1)");
-    require(finite_difference_step >= 0 && finite_difference_step < 1, "finite_difference_step",
-            "must be in [0, 1)");
+    require(finite_difference_step >= 0 && finite_difference_step < 1, "finite_difference_step", "must be in [0, 1)");
     require(box_qp_max_iterations >= 1, "box_qp_max_iterations", "must be at least 1");
     require(box_qp_tolerance > 0, "box_qp_tolerance", "must be > 0");
   }
@@ -87,29 +87,37 @@ struct ILQRParams {
 
 /// Why a solve stopped.
 enum class ILQRStatus {
-  kConverged,             ///< cost change, predicted change or gradient below tolerance
-  kMaxIterations,         ///< iteration cap reached; best trajectory so far kept
-  kTimeBudget,            ///< time budget used up; best trajectory so far kept
-  kStalled,               ///< no step lowers the cost even with mu at its maximum: a (non-smooth)
-                          ///< local minimum; the best trajectory found is kept and usable
-  kRegularizationLimit,   ///< backward pass failed up to the maximum mu (broken model or cost, NaN
-                          ///< derivatives, non-convex Quu): nothing usable
-  kNonFiniteCost,         ///< the initial rollout's cost is NaN or infinite (bad reference, overflow)
-  kNonFiniteInput,        ///< x0 contains NaN or Inf
-  kInvalidHorizon,        ///< horizon outside [1, N]
+  kConverged,            ///< cost change, predicted change or gradient below tolerance
+  kMaxIterations,        ///< iteration cap reached; best trajectory so far kept
+  kTimeBudget,           ///< time budget used up; best trajectory so far kept
+  kStalled,              ///< no step lowers the cost even with mu at its maximum: a (non-smooth)
+                         ///< local minimum; the best trajectory found is kept and usable
+  kRegularizationLimit,  ///< backward pass failed up to the maximum mu (broken model or cost, NaN
+                         ///< derivatives, non-convex Quu): nothing usable
+  kNonFiniteCost,        ///< the initial rollout's cost is NaN or infinite (bad reference, overflow)
+  kNonFiniteInput,       ///< x0 contains NaN or Inf
+  kInvalidHorizon,       ///< horizon outside [1, N]
 };
 
 /// A short, stable name for logs.
 inline const char* to_string(ILQRStatus status) noexcept {
   switch (status) {
-    case ILQRStatus::kConverged: return "converged";
-    case ILQRStatus::kMaxIterations: return "max_iterations";
-    case ILQRStatus::kTimeBudget: return "time_budget";
-    case ILQRStatus::kStalled: return "stalled";
-    case ILQRStatus::kRegularizationLimit: return "regularization_limit";
-    case ILQRStatus::kNonFiniteCost: return "non_finite_cost";
-    case ILQRStatus::kNonFiniteInput: return "non_finite_input";
-    case ILQRStatus::kInvalidHorizon: return "invalid_horizon";
+    case ILQRStatus::kConverged:
+      return "converged";
+    case ILQRStatus::kMaxIterations:
+      return "max_iterations";
+    case ILQRStatus::kTimeBudget:
+      return "time_budget";
+    case ILQRStatus::kStalled:
+      return "stalled";
+    case ILQRStatus::kRegularizationLimit:
+      return "regularization_limit";
+    case ILQRStatus::kNonFiniteCost:
+      return "non_finite_cost";
+    case ILQRStatus::kNonFiniteInput:
+      return "non_finite_input";
+    case ILQRStatus::kInvalidHorizon:
+      return "invalid_horizon";
   }
   return "unknown";
 }
@@ -117,12 +125,12 @@ inline const char* to_string(ILQRStatus status) noexcept {
 /// Outcome of one solve.
 struct ILQRResult {
   ILQRStatus status = ILQRStatus::kInvalidHorizon;
-  int iterations = 0;             ///< forward passes attempted (accepted or not)
-  int backward_failures = 0;      ///< backward passes rejected (non-PD Quu or box QP failure)
-  double initial_cost = 0;        ///< cost of the clamped initial guess
-  double cost = 0;                ///< cost of the returned trajectory
-  double regularization = 0;      ///< mu when the solve stopped
-  double gradient_norm = 0;       ///< last max |k_i| / (|u_i| + 1)
+  int iterations = 0;         ///< forward passes attempted (accepted or not)
+  int backward_failures = 0;  ///< backward passes rejected (non-PD Quu or box QP failure)
+  double initial_cost = 0;    ///< cost of the clamped initial guess
+  double cost = 0;            ///< cost of the returned trajectory
+  double regularization = 0;  ///< mu when the solve stopped
+  double gradient_norm = 0;   ///< last max |k_i| / (|u_i| + 1)
   double solve_time_s = 0;
 
   /// True when the returned trajectory is a finite, bound-respecting rollout no worse than the
@@ -175,20 +183,23 @@ struct HasBoundJacobians<D, std::void_t<decltype(std::declval<const D&>().contro
 
 /// Projected-Newton solver for min 0.5 x'Hx + g'x s.t. lower <= x <= upper (Tassa 2014, Alg. 1),
 /// for a fixed small dimension M. On return `x` is the minimiser, `clamped(i)` marks the active
-/// bounds at it, and `factor` holds the Cholesky factor of H restricted to the free subspace (with
-/// identity on clamped rows/columns) so the caller can form free-subspace feedback gains.
+/// bounds at it, and `free_inverse` holds the inverse of H restricted to the free subspace (with
+/// identity on clamped rows/columns) so the caller can form free-subspace feedback gains. (Fixed
+/// small inverses are closed-form in Eigen; LLT's solve on a fixed 2x5 right-hand side takes the
+/// generic blocked path and cost a fifth of the solve time.)
 template <typename Scalar, int M>
 struct BoxQP {
   using Vector = Eigen::Matrix<Scalar, M, 1>;
   using Matrix = Eigen::Matrix<Scalar, M, M>;
 
   Eigen::LLT<Matrix> factor;
+  Matrix free_inverse;
   Eigen::Matrix<bool, M, 1> clamped;
 
   /// Returns false when H is not positive definite on the free subspace (the caller then raises
   /// the regularisation). `x` holds the warm start on entry.
-  bool solve(const Matrix& H, const Vector& g, const Vector& lower, const Vector& upper, Vector& x,
-             int max_iterations, Scalar tolerance) {
+  bool solve(const Matrix& H, const Vector& g, const Vector& lower, const Vector& upper, Vector& x, int max_iterations,
+             Scalar tolerance) {
     for (int i = 0; i < M; ++i) {
       if (!std::isfinite(x(i))) x(i) = Scalar(0);
     }
@@ -203,7 +214,7 @@ struct BoxQP {
       }
       if (clamped.all() || free_gradient.norm() <= tolerance) return true;
       // Newton step on the free subspace; clamped components stay put (identity block, zero rhs).
-      const Vector direction = -factor.solve(free_gradient);
+      const Vector direction = -(free_inverse * free_gradient);
       // Armijo search along the projected arc: the projection may trim the step at a bound.
       Scalar step = Scalar(1);
       bool moved = false;
@@ -229,8 +240,7 @@ struct BoxQP {
     return Scalar(0.5) * x.dot(H * x) + g.dot(x);
   }
 
-  bool factor_free(const Matrix& H, const Vector& x, const Vector& gradient, const Vector& lower,
-                   const Vector& upper) {
+  bool factor_free(const Matrix& H, const Vector& x, const Vector& gradient, const Vector& lower, const Vector& upper) {
     Matrix masked = H;
     for (int i = 0; i < M; ++i) {
       // A bound is active when the variable sits on it and the gradient pushes outward. A
@@ -243,8 +253,11 @@ struct BoxQP {
         masked(i, i) = Scalar(1);
       }
     }
+    // Cholesky only as the positive-definiteness test; the solves use the inverse.
     factor.compute(masked);
-    return factor.info() == Eigen::Success && factor.matrixLLT().diagonal().allFinite();
+    if (factor.info() != Eigen::Success || !factor.matrixLLT().diagonal().allFinite()) return false;
+    free_inverse = masked.inverse();
+    return free_inverse.allFinite();
   }
 };
 
@@ -257,13 +270,12 @@ void finite_difference_jacobians(
     const Dynamics& dynamics, const Eigen::Matrix<typename Dynamics::Scalar, Dynamics::kStateDim, 1>& x,
     const Eigen::Matrix<typename Dynamics::Scalar, Dynamics::kControlDim, 1>& u,
     Eigen::Matrix<typename Dynamics::Scalar, Dynamics::kStateDim, Dynamics::kStateDim>& A,
-    Eigen::Matrix<typename Dynamics::Scalar, Dynamics::kStateDim, Dynamics::kControlDim>& B,
-    double relative_step = 0) {
+    Eigen::Matrix<typename Dynamics::Scalar, Dynamics::kStateDim, Dynamics::kControlDim>& B, double relative_step = 0) {
   using Scalar = typename Dynamics::Scalar;
   using State = Eigen::Matrix<Scalar, Dynamics::kStateDim, 1>;
   using Control = Eigen::Matrix<Scalar, Dynamics::kControlDim, 1>;
-  const Scalar base = relative_step > 0 ? static_cast<Scalar>(relative_step)
-                                        : std::cbrt(std::numeric_limits<Scalar>::epsilon());
+  const Scalar base =
+      relative_step > 0 ? static_cast<Scalar>(relative_step) : std::cbrt(std::numeric_limits<Scalar>::epsilon());
   State plus;
   State minus;
   State xp = x;
@@ -631,15 +643,16 @@ class ILQR {
         for (int j = 0; j < kControlDim; ++j) {
           if (box_qp_.clamped(j)) rhs.row(j).setZero();
         }
-        K = -box_qp_.factor.solve(rhs);
+        K = -(box_qp_.free_inverse * rhs);
         for (int j = 0; j < kControlDim; ++j) {
           if (box_qp_.clamped(j)) K.row(j) = bound_slope.row(j);
         }
       } else {
         llt_.compute(quu_reg);
         if (llt_.info() != Eigen::Success) return false;
-        kff = -llt_.solve(qu);
-        K = -llt_.solve(qux);
+        const ControlMatrix quu_inverse = quu_reg.inverse();
+        kff = -(quu_inverse * qu);
+        K = -(quu_inverse * qux);
       }
       if (!kff.allFinite() || !K.allFinite()) return false;
 
