@@ -24,7 +24,7 @@ void RecordProperty(const std::string& key, const std::string& value) { ::testin
 template <typename T>
 class DiffDriveTyped : public ::testing::Test {};
 using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(DiffDriveTyped, Scalars);
+TYPED_TEST_SUITE(DiffDriveTyped, Scalars, );  // trailing comma: clang -Wgnu-zero-variadic-macro-arguments
 
 // Closed-form pose after driving time t at constant (v, w) from (x0, y0, yaw0), in long double.
 struct ArcPose {

@@ -165,7 +165,7 @@ Run<S> run_closed_loop(offroad::DiffDriveTracker<S, N>& tracker, const Reference
 template <typename T>
 class TrackerTyped : public ::testing::Test {};
 using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(TrackerTyped, Scalars);
+TYPED_TEST_SUITE(TrackerTyped, Scalars, );  // trailing comma: clang -Wgnu-zero-variadic-macro-arguments
 
 TYPED_TEST(TrackerTyped, TracksAStraightLineFromAnOffset) {
   using S = TypeParam;

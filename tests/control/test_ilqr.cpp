@@ -132,7 +132,7 @@ Riccati<NX, NU> solve_riccati(const Eigen::Matrix<double, NX, NX>& A, const Eige
 template <typename T>
 class ILQRLinearQuadratic : public ::testing::Test {};
 using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(ILQRLinearQuadratic, Scalars);
+TYPED_TEST_SUITE(ILQRLinearQuadratic, Scalars, );  // trailing comma: clang -Wgnu-zero-variadic-macro-arguments
 
 template <typename Model, typename S>
 void set_random_system(Model& model, QuadraticCost<S, 4, 2>& cost, std::mt19937& rng, Eigen::Matrix4d& A,
