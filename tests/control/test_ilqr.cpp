@@ -400,6 +400,109 @@ TEST(ILQRControlLimited, MatchesCondensedBoxQP) {
   }
 }
 
+// A rate limit is a box that moves with the previous control (kept in the state). With only rate
+// limits the exact answer is a box QP in the increments w_k = u_k - u_{k-1}: U = u_prev + L W with
+// L lower-triangular ones. That checks the clamped rows' gains (the bound's slope) end to end.
+struct RateLimitedIntegrator {
+  using Scalar = double;
+  static constexpr int kStateDim = 3;  // position, velocity, previous control
+  static constexpr int kControlDim = 1;
+  double dt = 0.1;
+  double max_change = 0.15;
+  void step(const Eigen::Vector3d& x, const Eigen::Matrix<double, 1, 1>& u, Eigen::Vector3d& next) const {
+    next << x(0) + dt * x(1) + 0.5 * dt * dt * u(0), x(1) + dt * u(0), u(0);
+  }
+  void jacobians(const Eigen::Vector3d&, const Eigen::Matrix<double, 1, 1>&, Eigen::Matrix3d& A,
+                 Eigen::Vector3d& B) const {
+    A << 1, dt, 0, 0, 1, 0, 0, 0, 0;
+    B << 0.5 * dt * dt, dt, 1;
+  }
+  void control_bounds(const Eigen::Vector3d& x, Eigen::Matrix<double, 1, 1>& lower,
+                      Eigen::Matrix<double, 1, 1>& upper) const {
+    lower(0) = x(2) - max_change;
+    upper(0) = x(2) + max_change;
+  }
+  void control_bounds_jacobians(const Eigen::Vector3d&, Eigen::Matrix<double, 1, 3>& dlower,
+                                Eigen::Matrix<double, 1, 3>& dupper) const {
+    dlower << 0, 0, 1;
+    dupper << 0, 0, 1;
+  }
+};
+
+TEST(ILQRControlLimited, RateLimitsMatchIncrementBoxQP) {
+  constexpr int kN = 40;
+  using Cost = QuadraticCost<double, 3, 1>;
+  using Solver = ILQR<RateLimitedIntegrator, Cost, kN>;
+  static_assert(Solver::kHasBoundJacobians);
+  const RateLimitedIntegrator model;
+  Cost cost;
+  cost.Q = Eigen::Vector3d(1.0, 0.2, 0.0).asDiagonal();
+  cost.R << 0.01;
+  cost.Qf = Eigen::Vector3d(20.0, 5.0, 0.0).asDiagonal();
+  const Eigen::Vector3d x0(4.0, 0.0, 0.0);
+
+  // Condensed over U first (position/velocity only), then substituted U = c + L W.
+  Eigen::Matrix2d A2;
+  A2 << 1, model.dt, 0, 1;
+  const Eigen::Vector2d B2(0.5 * model.dt * model.dt, model.dt);
+  Eigen::MatrixXd Hu = Eigen::MatrixXd::Zero(kN, kN);
+  Eigen::VectorXd fu = Eigen::VectorXd::Zero(kN);
+  double constant = 0;
+  Eigen::Matrix2d Phi = Eigen::Matrix2d::Identity();
+  for (int k = 0; k <= kN; ++k) {
+    const Eigen::Matrix2d W = (k == kN ? cost.Qf : cost.Q).topLeftCorner<2, 2>();
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(2, kN);
+    Eigen::Matrix2d P = Eigen::Matrix2d::Identity();
+    for (int j = k - 1; j >= 0; --j) {
+      G.col(j) = P * B2;
+      P = A2 * P;
+    }
+    const Eigen::Vector2d free = Phi * x0.head<2>();
+    Hu += G.transpose() * W * G;
+    fu += G.transpose() * W * free;
+    constant += free.dot(W * free);
+    Phi = A2 * Phi;
+  }
+  Hu += cost.R(0, 0) * Eigen::MatrixXd::Identity(kN, kN);
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(kN, kN);
+  for (int i = 0; i < kN; ++i)
+    for (int j = 0; j <= i; ++j) L(i, j) = 1.0;
+  const Eigen::VectorXd c = Eigen::VectorXd::Constant(kN, x0(2));
+  const Eigen::MatrixXd Hw = L.transpose() * Hu * L;
+  const Eigen::VectorXd fw = L.transpose() * (Hu * c + fu);
+  Eigen::VectorXd Wv = Eigen::VectorXd::Zero(kN);
+  for (int sweep = 0; sweep < 20000; ++sweep) {
+    for (int i = 0; i < kN; ++i) {
+      const double gi = Hw.row(i).dot(Wv) + fw(i);
+      Wv(i) = std::min(model.max_change, std::max(-model.max_change, Wv(i) - gi / Hw(i, i)));
+    }
+  }
+  const Eigen::VectorXd U = c + L * Wv;
+  int active = 0;
+  for (int i = 0; i < kN; ++i) active += std::abs(std::abs(Wv(i)) - model.max_change) < 1e-12 ? 1 : 0;
+  ASSERT_GT(active, 5) << "the reference problem must have active rate limits";
+
+  ILQRParams params;
+  params.cost_tolerance = 1e-13;
+  params.gradient_tolerance = 1e-10;
+  auto solver = std::make_unique<Solver>(model, cost, params);
+  const auto& result = solver->solve(x0);
+  EXPECT_EQ(result.status, ILQRStatus::kConverged) << offroad::to_string(result.status);
+  double worst = 0;
+  double previous = x0(2);
+  for (int k = 0; k < kN; ++k) {
+    const double u = solver->control(k)(0);
+    EXPECT_LE(std::abs(u - previous), model.max_change + 1e-12) << "step " << k;
+    previous = u;
+    worst = std::max(worst, std::abs(u - U(k)));
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_NEAR(result.cost, U.dot(Hu * U) + 2.0 * fu.dot(U) + constant, 1e-7 * (1.0 + result.cost));
+  // Few iterations: with the bound slopes in the gains the local model is exact between
+  // active-set changes.
+  EXPECT_LE(result.iterations, 10);
+}
+
 using SmallModel = LinearModelAnalytic<double, 2, 1>;
 using SmallCost = QuadraticCost<double, 2, 1>;
 using SmallSolver = ILQR<SmallModel, SmallCost, 20>;
