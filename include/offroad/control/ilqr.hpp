@@ -356,8 +356,10 @@ class ILQR {
   }
 
   /// Optimises the stored control guess from x0 over `horizon` steps (1 .. N). On a usable result
-  /// controls(0 .. horizon-1) and states(0 .. horizon) hold the optimised trajectory; otherwise
-  /// the controls are the (finite) clamped initial guess. Never allocates.
+  /// controls(0 .. horizon-1) and states(0 .. horizon) hold the optimised, bound-respecting
+  /// trajectory; otherwise the controls are finite (the clamped guess, the best rollout found
+  /// before a kRegularizationLimit, or untouched for kInvalidHorizon) but not to be trusted.
+  /// Never allocates.
   const ILQRResult& solve(const State& x0, int horizon = N) {
     const auto start = std::chrono::steady_clock::now();
     result_ = ILQRResult{};
