@@ -18,9 +18,6 @@
 
 namespace {
 
-// OFFROAD_PRINT_SEED calls RecordProperty unqualified; typed tests need it visible here.
-void RecordProperty(const std::string& key, const std::string& value) { ::testing::Test::RecordProperty(key, value); }
-
 template <typename T>
 class DiffDriveTyped : public ::testing::Test {};
 using Scalars = ::testing::Types<double, float>;

@@ -22,9 +22,6 @@ using offroad::ILQR;
 using offroad::ILQRParams;
 using offroad::ILQRStatus;
 
-// OFFROAD_PRINT_SEED calls RecordProperty unqualified; typed tests need it visible here.
-void RecordProperty(const std::string& key, const std::string& value) { ::testing::Test::RecordProperty(key, value); }
-
 // x' = A x + B u, no analytic Jacobians: ILQR must fall back to finite differences.
 template <typename S, int NX, int NU>
 struct LinearModel {
