@@ -22,6 +22,7 @@
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/grid/wrapping_grid_map.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad/io/movingai.hpp"
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad/costmap/cost_map.hpp"

@@ -1,0 +1,244 @@
+#pragma once
+/// \file
+/// `TerrainMapper`: the mapping half of the paper composed into one call per scan —
+///
+///     rasterize (Algorithm 1) → move the ROI → push into the ring of n scans → fuse, centred
+///     → normalized-convolution hole filling → gradient → cost (CostFn) + inflation
+///
+/// with every buffer sized at construction, so update() allocates nothing. The layers it
+/// publishes are dense, vehicle-centred arrays (element (iy, ix)) placed by geometry().
+///
+/// Placement in the data flow: TerrainMapper is the composition of grid/, mapping/, filters/ and
+/// costmap/ (design.md lists it in mapping/), so it is the one mapping/ header that includes
+/// costmap/.
+
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <utility>
+
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/grid_view.hpp"
+#include "offroad/costmap/cost_map.hpp"
+#include "offroad/costmap/default_cost.hpp"
+#include "offroad/filters/detail/bit_select.hpp"
+#include "offroad/filters/gradient.hpp"
+#include "offroad/filters/normalized_convolution.hpp"
+#include "offroad/grid/circular_map_buffer.hpp"
+#include "offroad/grid/scan_layers.hpp"
+#include "offroad/mapping/scan_rasterizer.hpp"
+
+namespace offroad {
+
+/// Configuration of a TerrainMapper: the parameters of every component it composes.
+struct TerrainMapperParams {
+  /// Map size (N), resolution and ROI edge; the published layers are ROI x ROI cells.
+  WrappingGridParams grid{};
+  /// n: the number of scans fused (ring size), in [1, 1000].
+  int scans = 10;
+  /// Algorithm 1: ROI radius (25 m) and obstacle threshold (max - min > 0.5 m).
+  ScanRasterizerParams rasterizer{};
+  /// Hole filling: Gaussian sigma / radius and the minimum support that bounds how far it fills.
+  NormalizedConvolutionParams fill{};
+  /// Parameters of the default cost function (used when CostFn is DefaultCost and no cost
+  /// function object is passed to the constructor).
+  DefaultCostParams cost{};
+  /// Inflation by the robot radius; its resolution_m is overwritten with grid.resolution_m.
+  CostMapParams cost_map{};
+  /// A cell counts as an obstacle for the cost function when its fused obstacle value (weighted
+  /// fraction of the observing scans that marked it) is strictly above this, in [0, 1).
+  float obstacle_fraction = 0.5f;
+
+  /// Throws InvalidParameter naming the offending field (nested fields are named by the
+  /// component's own validate()).
+  void validate() const {
+    grid.validate();
+    require(scans >= 1 && scans <= 1000, "scans", "must be in [1, 1000]");
+    rasterizer.validate();
+    fill.validate();
+    cost.validate();
+    CostMapParams cm = cost_map;
+    cm.inflation.resolution_m = grid.resolution_m;
+    cm.validate();
+    require(obstacle_fraction >= 0.0f && obstacle_fraction < 1.0f, "obstacle_fraction", "must be in [0, 1)");
+  }
+};
+
+/// What the last TerrainMapper::update() did.
+struct TerrainMapperStats {
+  ScanStats scan{};                   ///< rasterization of the points
+  PushStats push{};                   ///< the ring push
+  NormalizedConvolutionStats fill{};  ///< hole filling of the fused max height
+  CostMapStats cost{};                ///< cost composition + inflation
+  bool pose_valid = true;             ///< false: non-finite or absurd pose, nothing changed
+};
+
+/// The mapping half, one update() per scan (see the file comment).
+///
+/// Layers published (all ROI x ROI, element (iy, ix), placement geometry()):
+///  - fused(): max / min height (NaN unknown), certainty (0 unknown), obstacle fraction;
+///  - height_filled() / certainty_filled(): the fused *max* height and certainty after
+///    normalized convolution (NaN / 0 where the support is below fill.min_support);
+///  - slope() = |grad H| (m/m) and gradient_x() / gradient_y() of height_filled();
+///  - cost(): CostFn of (filled height, filled certainty, slope, step height = fused max - min,
+///    obstacle flag = fused obstacle > obstacle_fraction), inflated; lethal = kLethalCost.
+///
+/// `CostFn` is any `float(const CostCell&)` callable (see CostMap); it is inlined per cell.
+template <typename CostFn = DefaultCost>
+class TerrainMapper {
+ public:
+  /// Builds every component for params (throws InvalidParameter). The cost function is
+  /// DefaultCost(params.cost) when CostFn is DefaultCost, else a default-constructed CostFn.
+  explicit TerrainMapper(const TerrainMapperParams& params = {})
+      : TerrainMapper(params, default_cost_function(params)) {}
+
+  /// Builds every component for params with the given cost function object.
+  TerrainMapper(const TerrainMapperParams& params, CostFn cost_fn)
+      : params_(checked(params)),
+        rasterizer_(params_.rasterizer),
+        scan_(params_.grid),
+        ring_(ring_params(params_)),
+        size_(params_.grid.roi_cells()),
+        fill_(params_.fill, size_, size_),
+        gradient_(GradientParams{params_.grid.resolution_m}, size_, size_),
+        cost_map_(params_.cost_map, size_, size_, std::move(cost_fn)) {
+    for (GridArray<float>* a : {&fused_.max_height_m, &fused_.min_height_m, &fused_.certainty, &fused_.obstacle,
+                                &height_filled_, &certainty_filled_, &slope_, &gradient_x_, &gradient_y_, &step_}) {
+      a->resize(size_, size_);
+    }
+    obstacle_mask_.resize(size_, size_);
+    process();
+  }
+
+  /// One scan: rasterize `points` (sensor frame, any layout core/point_access.hpp accepts) with
+  /// the full 3D `sensor_to_world` pose, move the ROI to the sensor's x, y, push into the ring,
+  /// fuse centred on the sensor's x, y, fill holes, gradient, cost + inflation. No allocation.
+  /// A non-finite or absurdly far pose changes nothing (stats().pose_valid = false).
+  template <typename Points>
+  const TerrainMapperStats& update(const Points& points, const Eigen::Isometry3f& sensor_to_world) {
+    stats_ = TerrainMapperStats{};
+    const Eigen::Vector3f t = sensor_to_world.translation();
+    const double x = static_cast<double>(t.x());
+    const double y = static_cast<double>(t.y());
+    if (!sensor_to_world.linear().allFinite() || !t.allFinite() || !ring_.index().accepts(x) ||
+        !ring_.index().accepts(y)) {
+      stats_.pose_valid = false;
+      stats_.scan.pose_valid = false;
+      stats_.scan.points_in = point_count(points);
+      stats_.scan.points_rejected = stats_.scan.points_in;
+      stats_.scan.points_invalid = stats_.scan.points_in;
+      return stats_;
+    }
+    ring_.move_roi_to(x, y);
+    stats_.scan = rasterizer_.rasterize(points, sensor_to_world, scan_);
+    stats_.push = ring_.push(scan_);
+    process();
+    return stats_;
+  }
+
+  const TerrainMapperParams& params() const { return params_; }
+  /// What the last update() did.
+  const TerrainMapperStats& stats() const { return stats_; }
+  /// Vehicle-centred placement of every layer below (GridGeometry::centred_on(sensor x, y, ROI, res)).
+  const GridGeometry& geometry() const { return fused_.geometry; }
+  /// Fused max / min height, certainty and obstacle fraction, centred.
+  const FusedLayers& fused() const { return fused_; }
+  /// Normalized-convolution-filled max height (NaN where unsupported).
+  const GridArray<float>& height_filled() const { return height_filled_; }
+  /// Filled certainty (0 where unsupported).
+  const GridArray<float>& certainty_filled() const { return certainty_filled_; }
+  /// |grad H| of height_filled(), m/m (NaN where unknown).
+  const GridArray<float>& slope() const { return slope_; }
+  /// dH/dx (towards increasing ix), m/m.
+  const GridArray<float>& gradient_x() const { return gradient_x_; }
+  /// dH/dy (towards increasing iy, world +y), m/m.
+  const GridArray<float>& gradient_y() const { return gradient_y_; }
+  /// Fused max - min height per cell, m (NaN where unobserved): the cost function's step height.
+  const GridArray<float>& step_height() const { return step_; }
+  /// The obstacle flags given to the cost function (1: fused obstacle > obstacle_fraction).
+  const GridArray<std::uint8_t>& obstacle_mask() const { return obstacle_mask_; }
+  /// Inflated cost, element (iy, ix); lethal cells are kLethalCost (+inf).
+  const GridArray<float>& cost() const { return cost_map_.costs(); }
+  /// What AStarGrid and ArcSegmentSampler read. Valid until the next update() / clear().
+  CostView cost_view() const { return CostView(cost_map_.costs(), fused_.geometry); }
+  /// The cost function in use.
+  const CostFn& cost_function() const { return cost_map_.cost_function(); }
+
+  /// Forgets every scan; the layers become unknown (cost = the cost function of unknown cells).
+  void clear() {
+    ring_.clear();
+    stats_ = TerrainMapperStats{};
+    process();
+  }
+
+ private:
+  static TerrainMapperParams checked(const TerrainMapperParams& params) {
+    params.validate();
+    TerrainMapperParams p = params;
+    p.cost_map.inflation.resolution_m = p.grid.resolution_m;
+    return p;
+  }
+  static CircularMapBufferParams ring_params(const TerrainMapperParams& p) {
+    CircularMapBufferParams r;
+    r.grid = p.grid;
+    r.scans = p.scans;
+    return r;
+  }
+  static CostFn default_cost_function(const TerrainMapperParams& params) {
+    if constexpr (std::is_same_v<CostFn, DefaultCost>) {
+      return DefaultCost(params.cost);
+    } else {
+      static_cast<void>(params);
+      return CostFn();
+    }
+  }
+
+  /// Fuse, fill, gradient, cost: everything after the push.
+  void process() {
+    ring_.fuse_centred(fused_);
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(size_) * size_;
+    const float* OFFROAD_RESTRICT hi = fused_.max_height_m.data();
+    const float* OFFROAD_RESTRICT lo = fused_.min_height_m.data();
+    const float* OFFROAD_RESTRICT ob = fused_.obstacle.data();
+    float* OFFROAD_RESTRICT step = step_.data();
+    std::uint8_t* OFFROAD_RESTRICT mask = obstacle_mask_.data();
+    const float threshold = params_.obstacle_fraction;
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      step[i] = hi[i] - lo[i];  // NaN - NaN = NaN where unobserved: "no step information"
+      mask[i] = static_cast<std::uint8_t>(ob[i] > threshold);
+    }
+    stats_.fill = fill_.apply(fused_.max_height_m, fused_.certainty, height_filled_, certainty_filled_);
+    gradient_.compute(height_filled_, slope_, gradient_x_, gradient_y_);
+    const GridGeometry& g = fused_.geometry;
+    CostLayers layers;
+    layers.height = GridView<const float>(height_filled_, g);
+    layers.certainty = GridView<const float>(certainty_filled_, g);
+    layers.slope = GridView<const float>(slope_, g);
+    layers.step_height = GridView<const float>(step_, g);
+    layers.obstacle = GridView<const std::uint8_t>(obstacle_mask_, g);
+    stats_.cost = cost_map_.update(layers);
+  }
+
+  TerrainMapperParams params_;
+  ScanRasterizer rasterizer_;
+  ScanLayers scan_;
+  CircularMapBuffer ring_;
+  int size_;
+  NormalizedConvolution<float> fill_;
+  Gradient<float> gradient_;
+  CostMap<CostFn> cost_map_;
+  FusedLayers fused_;
+  GridArray<float> height_filled_;
+  GridArray<float> certainty_filled_;
+  GridArray<float> slope_;
+  GridArray<float> gradient_x_;
+  GridArray<float> gradient_y_;
+  GridArray<float> step_;
+  GridArray<std::uint8_t> obstacle_mask_;
+  TerrainMapperStats stats_;
+};
+
+}  // namespace offroad

@@ -1,0 +1,447 @@
+// TerrainMapper: the composed mapping half against a naive recomputation written here (fusion of
+// the per-scan layers, a direct 2D normalized convolution, the gradient rule, the default cost
+// cascade and a brute-force inflation), on the real RELLIS-3D VLP-32C scan.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/io/kitti_reader.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
+#include "offroad_test_data.hpp"
+
+namespace offroad {
+namespace {
+
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+Eigen::Isometry3f sensor_pose(float x, float y, float z, float yaw = 0.0f) {
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();
+  pose.linear() = Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3f(x, y, z);
+  return pose;
+}
+
+/// A dense double layer over a geometry, element (iy, ix).
+using Grid = Eigen::Array<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// One scan as the naive reference sees it: its dense layers and their placement.
+struct NaiveScan {
+  GridArray<float> max_h, min_h, certainty, obstacle;
+  GridGeometry geometry;
+};
+
+NaiveScan rasterize_alone(const TerrainMapperParams& p, const PointCloud& cloud, const Eigen::Isometry3f& pose) {
+  ScanLayers layers(p.grid);
+  ScanRasterizer rasterizer(p.rasterizer);
+  rasterizer.rasterize(cloud.points(), pose, layers);
+  NaiveScan s;
+  s.geometry = layers.extract(ScanLayer::kMaxHeight, s.max_h);
+  layers.extract(ScanLayer::kMinHeight, s.min_h);
+  layers.extract(ScanLayer::kCertainty, s.certainty);
+  layers.extract(ScanLayer::kObstacle, s.obstacle);
+  return s;
+}
+
+/// The paper's fusion written directly: H = Σ w c h / Σ w c, w = n - age (age 0 = newest),
+/// certainty = Σ w c / Σ w, over the last n scans, on the view `g` (global cells).
+struct NaiveFused {
+  Grid max_h, min_h, certainty, obstacle;
+};
+
+NaiveFused fuse_naive(const std::vector<NaiveScan>& scans, int n, const GridGeometry& g) {
+  NaiveFused f;
+  for (Grid* a : {&f.max_h, &f.min_h, &f.certainty, &f.obstacle}) a->setZero(g.height, g.width);
+  const int t = static_cast<int>(scans.size()) - 1;
+  const int first = std::max(0, t - n + 1);
+  double total = 0.0;
+  for (int k = first; k <= t; ++k) total += n - (t - k);
+  for (int iy = 0; iy < g.height; ++iy) {
+    for (int ix = 0; ix < g.width; ++ix) {
+      const std::int64_t gx = g.origin_gx + ix;
+      const std::int64_t gy = g.origin_gy + iy;
+      double wc = 0, hi = 0, lo = 0, ob = 0;
+      for (int k = first; k <= t; ++k) {
+        const NaiveScan& s = scans[static_cast<std::size_t>(k)];
+        const std::int64_t sx = gx - s.geometry.origin_gx;
+        const std::int64_t sy = gy - s.geometry.origin_gy;
+        if (sx < 0 || sy < 0 || sx >= s.geometry.width || sy >= s.geometry.height) continue;
+        const double c = s.certainty(sy, sx);
+        if (c <= 0) continue;
+        const double w = n - (t - k);
+        wc += w * c;
+        hi += w * c * s.max_h(sy, sx);
+        lo += w * c * s.min_h(sy, sx);
+        ob += w * c * s.obstacle(sy, sx);
+      }
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      f.max_h(iy, ix) = wc > 0 ? hi / wc : nan;
+      f.min_h(iy, ix) = wc > 0 ? lo / wc : nan;
+      f.obstacle(iy, ix) = wc > 0 ? ob / wc : 0.0;
+      f.certainty(iy, ix) = wc / total;
+    }
+  }
+  return f;
+}
+
+/// Direct 2D normalized convolution (not separable), double, with the documented output rule.
+/// `support` returns S = G * c' for every cell.
+void fill_naive(const GridArray<float>& h, const GridArray<float>& c, const NormalizedConvolutionParams& p, Grid& hf,
+                Grid& cf, Grid& support) {
+  const int r = p.radius_cells;
+  std::vector<double> g(static_cast<std::size_t>(2 * r + 1));
+  double sum = 0;
+  for (int k = -r; k <= r; ++k)
+    sum += g[static_cast<std::size_t>(k + r)] = std::exp(-0.5 * k * k / (p.sigma_cells * p.sigma_cells));
+  for (double& v : g) v /= sum;
+  const auto rows = h.rows();
+  const auto cols = h.cols();
+  hf.resize(rows, cols);
+  cf.resize(rows, cols);
+  support.resize(rows, cols);
+  auto weight = [&](Eigen::Index y, Eigen::Index x) {
+    const double cc = c(y, x);
+    return std::isfinite(h(y, x)) && cc > 0 ? cc : 0.0;
+  };
+  for (Eigen::Index y = 0; y < rows; ++y) {
+    for (Eigen::Index x = 0; x < cols; ++x) {
+      double s = 0, sh = 0;
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dx = -r; dx <= r; ++dx) {
+          const Eigen::Index yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= rows || xx >= cols) continue;
+          const double w = weight(yy, xx);
+          if (w == 0) continue;
+          const double G = g[static_cast<std::size_t>(dx + r)] * g[static_cast<std::size_t>(dy + r)];
+          s += G * w;
+          sh += G * w * h(yy, xx);
+        }
+      }
+      support(y, x) = s;
+      if (std::isfinite(h(y, x)) && c(y, x) > p.observed_min_certainty) {
+        hf(y, x) = h(y, x);
+        cf(y, x) = c(y, x);
+      } else if (s >= p.min_support) {
+        hf(y, x) = sh / s;
+        cf(y, x) = s;
+      } else {
+        hf(y, x) = std::numeric_limits<double>::quiet_NaN();
+        cf(y, x) = 0;
+      }
+    }
+  }
+}
+
+/// The documented gradient rule, slope magnitude only.
+Grid slope_naive(const Grid& h, double res) {
+  const auto rows = h.rows(), cols = h.cols();
+  Grid s(rows, cols);
+  auto known = [&](Eigen::Index y, Eigen::Index x) {
+    return y >= 0 && x >= 0 && y < rows && x < cols && std::isfinite(h(y, x));
+  };
+  auto axis = [&](bool km, double zm, double z0, bool kp, double zp) {
+    if (km && kp) return (zp - zm) / (2 * res);
+    if (kp) return (zp - z0) / res;
+    if (km) return (z0 - zm) / res;
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  for (Eigen::Index y = 0; y < rows; ++y) {
+    for (Eigen::Index x = 0; x < cols; ++x) {
+      if (!known(y, x)) {
+        s(y, x) = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      const double gx = axis(known(y, x - 1), known(y, x - 1) ? h(y, x - 1) : 0, h(y, x), known(y, x + 1),
+                             known(y, x + 1) ? h(y, x + 1) : 0);
+      const double gy = axis(known(y - 1, x), known(y - 1, x) ? h(y - 1, x) : 0, h(y, x), known(y + 1, x),
+                             known(y + 1, x) ? h(y + 1, x) : 0);
+      s(y, x) = std::sqrt(gx * gx + gy * gy);
+    }
+  }
+  return s;
+}
+
+/// DefaultCost's cascade as plain if / else.
+double default_cost_naive(const DefaultCostParams& p, double height, double certainty, double slope, double step,
+                          bool obstacle) {
+  if (step > p.lethal_step_height_m) return std::numeric_limits<double>::infinity();
+  if (obstacle || step > p.obstacle_step_height_m) return p.obstacle_cost;
+  if (!std::isfinite(height) || !std::isfinite(slope)) return p.unknown_cost;
+  const double c = std::min(1.0, std::max(0.0, certainty));
+  return p.slope_weight * slope + p.uncertainty_weight * (1.0 - c);
+}
+
+/// Brute-force inflation (decay off): lethal within r -> inf; obstacle source within r -> max(cost, inflated).
+Grid inflate_naive(const Grid& cost, const InflationParams& p) {
+  const auto rows = cost.rows(), cols = cost.cols();
+  const double r = p.robot_radius_m / p.resolution_m;
+  const int reach = static_cast<int>(std::ceil(r));
+  Grid out = cost;
+  for (Eigen::Index y = 0; y < rows; ++y) {
+    for (Eigen::Index x = 0; x < cols; ++x) {
+      bool near_lethal = false, near_obstacle = false;
+      for (int dy = -reach; dy <= reach; ++dy) {
+        for (int dx = -reach; dx <= reach; ++dx) {
+          const Eigen::Index yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= rows || xx >= cols) continue;
+          if (std::sqrt(double(dx * dx + dy * dy)) > r * (1 + 1e-9)) continue;
+          const double c = cost(yy, xx);
+          near_lethal |= !(c < std::numeric_limits<double>::infinity());
+          near_obstacle |= !(c < p.obstacle_min_cost);
+        }
+      }
+      if (near_lethal) {
+        out(y, x) = std::numeric_limits<double>::infinity();
+      } else if (near_obstacle) {
+        out(y, x) = std::max(out(y, x), static_cast<double>(p.inflated_cost));
+      }
+    }
+  }
+  return out;
+}
+
+/// Relative/absolute closeness, with inf == inf and NaN == NaN.
+bool close(double a, double b, double tol) {
+  if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+  if (std::isinf(a) || std::isinf(b)) return a == b;
+  return std::abs(a - b) <= tol * (1.0 + std::abs(b));
+}
+
+PointCloud load_rellis(const std::filesystem::path& path) { return read_kitti_scan(path.string()).cloud; }
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(TerrainMapperParams, ValidateNamesTheField) {
+  auto field_of = [](const TerrainMapperParams& p) -> std::string {
+    try {
+      p.validate();
+    } catch (const InvalidParameter& e) {
+      return e.what();
+    }
+    return "";
+  };
+  TerrainMapperParams p;
+  EXPECT_EQ(field_of(p), "");
+  p.obstacle_fraction = 1.0f;
+  EXPECT_NE(field_of(p).find("obstacle_fraction"), std::string::npos);
+  p = {};
+  p.scans = 0;
+  EXPECT_NE(field_of(p).find("scans"), std::string::npos);
+  p = {};
+  p.fill.min_support = 0.0;
+  EXPECT_NE(field_of(p).find("min_support"), std::string::npos);
+  p = {};
+  p.cost_map.inflation.robot_radius_m = -1.0;
+  EXPECT_NE(field_of(p).find("robot_radius_m"), std::string::npos);
+  p = {};
+  p.obstacle_fraction = kNaNf;
+  EXPECT_THROW(TerrainMapper<>{p}, InvalidParameter);
+}
+
+TEST(TerrainMapper, EmptyMapIsUnknownEverywhere) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 64;
+  TerrainMapper<> mapper(p);
+  EXPECT_TRUE(mapper.height_filled().isNaN().all());
+  EXPECT_TRUE((mapper.certainty_filled() == 0.0f).all());
+  EXPECT_TRUE((mapper.cost() == p.cost.unknown_cost).all());
+  EXPECT_EQ(mapper.cost_view().width(), 64);
+  EXPECT_EQ(mapper.geometry().width, 64);
+}
+
+TEST(TerrainMapper, NonFinitePoseChangesNothing) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 64;
+  TerrainMapper<> mapper(p);
+  std::vector<Eigen::Vector3f> points{{1.0f, 0.0f, -1.0f}, {2.0f, 1.0f, -1.0f}};
+  mapper.update(points, sensor_pose(0, 0, 1));
+  const GridArray<float> before = mapper.cost();
+  const GridGeometry g = mapper.geometry();
+  const TerrainMapperStats& s = mapper.update(points, sensor_pose(std::nanf(""), 0, 1));
+  EXPECT_FALSE(s.pose_valid);
+  EXPECT_EQ(s.scan.points_invalid, 2u);
+  EXPECT_TRUE((mapper.cost() == before).all());
+  EXPECT_EQ(mapper.geometry().origin_gx, g.origin_gx);
+  mapper.clear();
+  EXPECT_TRUE(mapper.height_filled().isNaN().all());
+}
+
+/// A user cost function (a lambda) is used per cell.
+TEST(TerrainMapper, CustomCostFunction) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 64;
+  p.cost_map.inflate = false;
+  auto fn = [](const CostCell& c) { return c.certainty > 0.0f ? 1.0f : 7.0f; };
+  TerrainMapper<decltype(fn)> mapper(p, fn);
+  std::vector<Eigen::Vector3f> points;  // a 5 x 5 patch of cells 2-3 m ahead
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 5; ++j)
+      points.emplace_back(2.0f + 0.2f * static_cast<float>(i), 0.2f * static_cast<float>(j), -1.0f);
+  }
+  mapper.update(points, sensor_pose(0.1f, 0.1f, 1));
+  const GridArray<float>& cost = mapper.cost();
+  const GridArray<float>& c = mapper.certainty_filled();
+  for (Eigen::Index i = 0; i < cost.size(); ++i) EXPECT_EQ(cost(i), c(i) > 0 ? 1.0f : 7.0f);
+  EXPECT_EQ((c == 1.0f).count(), 25);
+  EXPECT_GT((c > 0).count(), 25);  // the patch and its filled rim
+}
+
+/// The real scan through the default mapper (512², 0.2 m, n = 10): no NaN inside the supported
+/// region, every obstacle cell at least obstacle cost, the cost equal to the default cost + a
+/// brute-force inflation of the library's filled layers.
+TEST(TerrainMapperRellis, SupportedRegionAndCost) {
+  OFFROAD_REQUIRE_DATA(path, "lidar/rellis3d_vlp32c_000104.bin");
+  const PointCloud cloud = load_rellis(path);
+  TerrainMapperParams p;  // defaults: 512 x 512, 0.2 m, n = 10, robot radius 0.6 m
+  TerrainMapper<> mapper(p);
+  const TerrainMapperStats& s = mapper.update(cloud.points(), sensor_pose(3.0f, -2.0f, 1.1f));
+  ASSERT_TRUE(s.pose_valid);
+  EXPECT_EQ(s.scan.points_in, 37334u);
+  EXPECT_GT(s.scan.cells_observed, 5000u);
+  EXPECT_GT(s.scan.obstacle_cells, 50u);
+  EXPECT_TRUE(s.push.accepted);
+  EXPECT_EQ(static_cast<std::size_t>(s.fill.observed), s.scan.cells_observed);
+  EXPECT_GT(s.fill.filled, 1000);
+
+  const GridGeometry& g = mapper.geometry();
+  EXPECT_EQ(g.width, 512);
+  const GridGeometry expect_g = GridGeometry::centred_on(3.0, -2.0, 512, 0.2);
+  EXPECT_EQ(g.origin_gx, expect_g.origin_gx);
+  EXPECT_EQ(g.origin_gy, expect_g.origin_gy);
+
+  const GridArray<float>& hf = mapper.height_filled();
+  const GridArray<float>& cf = mapper.certainty_filled();
+  const GridArray<float>& cost = mapper.cost();
+  const FusedLayers& fused = mapper.fused();
+  // Supported region: filled certainty >= min_support (observed cells have certainty 1).
+  long supported = 0, obstacles = 0;
+  for (Eigen::Index i = 0; i < hf.size(); ++i) {
+    const bool in = cf(i) >= p.fill.min_support;
+    if (in) {
+      ++supported;
+      ASSERT_TRUE(std::isfinite(hf(i))) << "NaN height inside the supported region at " << i;
+      ASSERT_FALSE(std::isnan(cost(i)));
+    } else {
+      ASSERT_EQ(cf(i), 0.0f);
+      ASSERT_TRUE(std::isnan(hf(i)));
+    }
+    if (fused.obstacle(i) > p.obstacle_fraction) {
+      ++obstacles;
+      ASSERT_GE(cost(i), p.cost.obstacle_cost) << "obstacle cell " << i << " below obstacle cost";
+    }
+    ASSERT_GE(cost(i), 0.0f);
+  }
+  EXPECT_EQ(static_cast<std::size_t>(obstacles), s.scan.obstacle_cells);
+  EXPECT_EQ(supported, s.fill.observed + s.fill.filled);
+
+  // Independent cost: default cascade + brute-force inflation from the filled layers and the
+  // fused step height / obstacle flag.
+  const Grid slope = slope_naive(hf.cast<double>(), p.grid.resolution_m);
+  Grid raw(g.height, g.width);
+  for (Eigen::Index i = 0; i < raw.size(); ++i) {
+    const double step = static_cast<double>(fused.max_height_m(i)) - fused.min_height_m(i);
+    raw(i) = default_cost_naive(p.cost, hf(i), cf(i), slope(i), step, fused.obstacle(i) > p.obstacle_fraction);
+  }
+  InflationParams ip = p.cost_map.inflation;
+  ip.resolution_m = p.grid.resolution_m;
+  const Grid expected = inflate_naive(raw, ip);
+  long lethal = 0, finite_supported = 0, mismatches = 0;
+  for (Eigen::Index i = 0; i < raw.size(); ++i) {
+    if (!close(cost(i), expected(i), 1e-4)) {
+      if (++mismatches < 5) ADD_FAILURE() << "cell " << i << ": " << cost(i) << " vs naive " << expected(i);
+    }
+    lethal += std::isinf(cost(i)) ? 1 : 0;
+    // Elsewhere in the supported region (no lethal cell within the robot radius) the cost is finite.
+    if (cf(i) >= p.fill.min_support && std::isfinite(expected(i))) ++finite_supported;
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(lethal, s.cost.lethal);
+  EXPECT_GT(lethal, 0) << "the RELLIS scan has trees: some steps exceed 1 m";
+  EXPECT_GT(finite_supported, supported / 2);
+}
+
+/// Several scans with motion: the same real scan at shifted poses (0.3 m per scan, some yaw), n = 3
+/// so scans expire, on a 256² map. The whole map equals the naive recomputation from the per-scan
+/// layers: fusion, direct 2D normalized convolution, gradient, default cost and inflation.
+TEST(TerrainMapperRellis, MovingScansEqualNaiveRecomputation) {
+  OFFROAD_REQUIRE_DATA(path, "lidar/rellis3d_vlp32c_000104.bin");
+  const PointCloud cloud = load_rellis(path);
+  TerrainMapperParams p;
+  p.grid.size_cells = 256;
+  p.grid.roi_size_cells = 200;  // the ROI moves inside the wrapping map
+  p.scans = 3;
+  p.cost_map.inflation.robot_radius_m = 0.5;
+  TerrainMapper<> mapper(p);
+  std::vector<NaiveScan> scans;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Isometry3f pose =
+        sensor_pose(10.0f + 0.3f * static_cast<float>(k), -4.0f + 0.13f * static_cast<float>(k),
+                    1.1f + 0.02f * static_cast<float>(k), 0.05f * static_cast<float>(k));
+    const TerrainMapperStats& s = mapper.update(cloud.points(), pose);
+    ASSERT_TRUE(s.pose_valid);
+    scans.push_back(rasterize_alone(p, cloud, pose));
+  }
+  const GridGeometry& g = mapper.geometry();
+  ASSERT_EQ(g.width, 200);
+  const NaiveFused f = fuse_naive(scans, p.scans, g);
+  const FusedLayers& fused = mapper.fused();
+  for (Eigen::Index i = 0; i < f.max_h.size(); ++i) {
+    ASSERT_TRUE(close(fused.max_height_m(i), f.max_h(i), 2e-6))
+        << i << ": " << fused.max_height_m(i) << " vs " << f.max_h(i);
+    ASSERT_TRUE(close(fused.min_height_m(i), f.min_h(i), 2e-6)) << i;
+    ASSERT_TRUE(close(fused.certainty(i), f.certainty(i), 2e-6)) << i;
+    ASSERT_TRUE(close(fused.obstacle(i), f.obstacle(i), 2e-6)) << i;
+  }
+  // Filling from the naive fused layers (rounded to float as the library publishes them).
+  const GridArray<float> fh = f.max_h.cast<float>(), fc = f.certainty.cast<float>();
+  Grid hf, cf, support;
+  fill_naive(fh, fc, p.fill, hf, cf, support);
+  const Grid slope = slope_naive(hf, p.grid.resolution_m);
+  Grid raw(g.height, g.width);
+  for (Eigen::Index i = 0; i < raw.size(); ++i) {
+    raw(i) = default_cost_naive(p.cost, hf(i), cf(i), slope(i), f.max_h(i) - f.min_h(i),
+                                f.obstacle(i) > p.obstacle_fraction);
+  }
+  InflationParams ip = p.cost_map.inflation;
+  ip.resolution_m = p.grid.resolution_m;
+  const Grid expected = inflate_naive(raw, ip);
+
+  long compared = 0, borderline = 0;
+  for (Eigen::Index y = 0; y < g.height; ++y) {
+    for (Eigen::Index x = 0; x < g.width; ++x) {
+      // A cell whose support is within rounding of min_support may go either way, and so may the
+      // slope / cost of its neighbours: skip the 5 x 5 around such cells.
+      bool near_threshold = false;
+      for (Eigen::Index dy = -2; dy <= 2 && !near_threshold; ++dy) {
+        for (Eigen::Index dx = -2; dx <= 2; ++dx) {
+          const Eigen::Index yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= g.height || xx >= g.width) continue;
+          if (std::abs(support(yy, xx) - p.fill.min_support) < 1e-5) near_threshold = true;
+        }
+      }
+      if (near_threshold) {
+        ++borderline;
+        continue;
+      }
+      ++compared;
+      ASSERT_TRUE(close(mapper.height_filled()(y, x), hf(y, x), 1e-4)) << x << "," << y;
+      ASSERT_TRUE(close(mapper.certainty_filled()(y, x), cf(y, x), 1e-4)) << x << "," << y;
+      ASSERT_TRUE(close(mapper.slope()(y, x), slope(y, x), 2e-3))
+          << x << "," << y << ": " << mapper.slope()(y, x) << " vs " << slope(y, x);
+      ASSERT_TRUE(close(mapper.cost()(y, x), expected(y, x), 2e-3))
+          << x << "," << y << ": " << mapper.cost()(y, x) << " vs " << expected(y, x);
+    }
+  }
+  std::printf("compared %ld cells, %ld near the support threshold skipped\n", compared, borderline);
+  EXPECT_LT(borderline, compared / 100);
+  EXPECT_GT((mapper.fused().obstacle > 0).count(), 50);
+}
+
+}  // namespace
+}  // namespace offroad
