@@ -1,6 +1,6 @@
 // Mapping half of the pipeline at the paper's sizes (512 x 512 at 0.2 m, 25 m ROI radius, one
-// VLP-32C revolution): scan rasterization, ring push + fusion + vehicle-centred extraction, and
-// the ROI move.
+// VLP-32C revolution): scan rasterization, ring push + fusion + vehicle-centred extraction, the
+// ROI move, and the whole composed cycle (TerrainMapper: + filling, gradient, cost, inflation).
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
@@ -15,6 +15,7 @@
 
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
 
 namespace {
 
@@ -161,5 +162,54 @@ void BM_Recenter(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Recenter)->Name("Recenter/1m")->Unit(benchmark::kMicrosecond);
+
+/// One TerrainMapper cycle at the paper's sizes (512 x 512, 0.2 m, n = 10, robot radius 0.6 m):
+/// rasterize a 60k-point revolution, move the ROI, push, fuse centred, fill holes, gradient, cost
+/// and inflation. The vehicle drives 0.3 m per scan around a 50 m circle (heading tangent), so
+/// every cycle moves the ROI and the ring is full throughout.
+void run_cycle(benchmark::State& state, const Cloud& cloud) {
+  offroad::TerrainMapperParams params;  // 512 x 512, 0.2 m, n = 10
+  offroad::TerrainMapper<> mapper(params);
+  const Eigen::Map<const Cloud> points(cloud.data(), cloud.rows(), 4);
+  constexpr double kRadius = 50.0;
+  constexpr double kStep = 0.3 / kRadius;  // rad per scan
+  double angle = 0.0;
+  auto pose = [&]() {
+    Eigen::Isometry3f p = Eigen::Isometry3f::Identity();
+    p.linear() =
+        (Eigen::AngleAxisf(static_cast<float>(angle + M_PI / 2), Eigen::Vector3f::UnitZ()) *
+         Eigen::AngleAxisf(0.04f, Eigen::Vector3f::UnitY()) * Eigen::AngleAxisf(-0.03f, Eigen::Vector3f::UnitX()))
+            .toRotationMatrix();
+    p.translation() = Eigen::Vector3f(static_cast<float>(kRadius * std::cos(angle)),
+                                      static_cast<float>(kRadius * std::sin(angle)), 1.2f);
+    angle += kStep;
+    return p;
+  };
+  for (int i = 0; i < params.scans; ++i) mapper.update(points, pose());  // fill the ring
+  long lethal = 0;
+  for (auto _ : state) {
+    const offroad::TerrainMapperStats& stats = mapper.update(points, pose());
+    lethal = stats.cost.lethal;
+    benchmark::DoNotOptimize(mapper.cost().data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["points_used"] = static_cast<double>(mapper.stats().scan.points_used);
+  state.counters["cells_per_scan"] = static_cast<double>(mapper.stats().scan.cells_observed);
+  state.counters["filled"] = static_cast<double>(mapper.stats().fill.filled);
+  state.counters["lethal"] = static_cast<double>(lethal);
+}
+
+void BM_TerrainMapperCycle(benchmark::State& state) { run_cycle(state, synthetic_vlp32c()); }
+BENCHMARK(BM_TerrainMapperCycle)->Name("TerrainMapper/cycle")->Unit(benchmark::kMillisecond);
+
+void BM_TerrainMapperCycleRellis(benchmark::State& state) {
+  Cloud cloud;
+  if (!read_kitti(data_file("lidar/rellis3d_vlp32c_000104.bin"), cloud)) {
+    state.SkipWithError("lidar/rellis3d_vlp32c_000104.bin not found (set OFFROAD_DATA_DIR)");
+    return;
+  }
+  run_cycle(state, cloud);
+}
+BENCHMARK(BM_TerrainMapperCycleRellis)->Name("TerrainMapper/cycle/rellis_vlp32c")->Unit(benchmark::kMillisecond);
 
 }  // namespace

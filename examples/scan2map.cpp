@@ -1,17 +1,28 @@
 // offroad_scan2map: one lidar scan in, the map layers out (.npy + PNG previews).
 //
 //   offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512]
-//                    [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR
+//                    [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5]
+//                    [--robot-radius 0.6] --out DIR
 //
 // The sensor sits at the pose (R = Rz(yaw) Ry(pitch) Rx(roll)); the map is centred on its x, y.
+// Layers written (each as LAYER.npy, float32 row-major (iy, ix), and a LAYER.png preview, +y up):
+//   max_height, min_height, certainty, obstacle   the scan's own layers (Algorithm 1)
+//   height_filled, certainty_filled               the scan through offroad::TerrainMapper (n = 1):
+//                                                 normalized-convolution hole filling
+//   gradient                                      slope magnitude |grad H| of height_filled, m/m
+//   cost                                          default cost + inflation by --robot-radius;
+//                                                 lethal cells are +inf
+// In the previews unknown cells are grey, obstacle cells magenta, lethal cells red (cost.png).
 // Every file is produced in a staging folder inside DIR and moved into place only when all of
 // them are written, so a failure leaves no partial output. The last line printed is
 //   points_in=<N> points_used=<N> points_rejected=<N> cells_observed=<N> obstacles=<N> ms=<t>
 // Exit status: 0 success, 2 bad arguments or unreadable input (one line naming the problem).
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -26,6 +37,7 @@
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/io/pcd_reader.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
 
 namespace {
 
@@ -40,6 +52,7 @@ struct Options {
   double resolution_m = 0.2;
   double roi_radius_m = 25.0;
   float obstacle_threshold_m = 0.5f;
+  double robot_radius_m = 0.6;
   std::string out;
 };
 
@@ -51,7 +64,7 @@ struct Options {
 void usage_error(const std::string& problem) {
   fail(problem +
        " (usage: offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512] "
-       "[--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR)");
+       "[--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] [--robot-radius 0.6] --out DIR)");
 }
 
 double parse_number(const std::string& flag, const std::string& text) {
@@ -87,6 +100,8 @@ Options parse_options(int argc, char** argv) {
       o.roi_radius_m = parse_number(flag, value());
     } else if (flag == "--obstacle-threshold") {
       o.obstacle_threshold_m = static_cast<float>(parse_number(flag, value()));
+    } else if (flag == "--robot-radius") {
+      o.robot_radius_m = parse_number(flag, value());
     } else if (flag == "--pose") {
       const std::string text = value();
       std::size_t start = 0;
@@ -99,7 +114,8 @@ Options parse_options(int argc, char** argv) {
     } else if (flag == "--help" || flag == "-h") {
       std::printf(
           "offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512]\n"
-          "                 [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5] --out DIR\n");
+          "                 [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5]\n"
+          "                 [--robot-radius 0.6] --out DIR\n");
       std::exit(0);
     } else {
       usage_error("unknown argument '" + flag + "'");
@@ -110,11 +126,20 @@ Options parse_options(int argc, char** argv) {
   return o;
 }
 
+/// A mask painted over a preview (cells > 0.5) in one colour.
+struct Overlay {
+  const GridArray<float>* mask = nullptr;
+  offroad::examples::Rgb colour;
+};
+
 /// One output layer: its file stem, its values and how its preview is drawn.
 struct Layer {
   std::string name;
   GridArray<float> values;
   offroad::examples::RenderOptions render;
+  /// When not empty, the preview shows this instead of `values` (e.g. a log-scaled cost).
+  GridArray<float> display;
+  std::vector<Overlay> overlays;  ///< painted in order over the colour map
 };
 
 void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir) {
@@ -130,8 +155,12 @@ void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir)
       offroad::write_npy((staging / (layer.name + ".npy")).string(), layer.values);
       offroad::examples::RenderOptions render = layer.render;
       render.scale = layer.values.cols() <= 256 ? 2 : 1;
-      offroad::examples::write_png((staging / (layer.name + ".png")).string(),
-                                   offroad::examples::render_grid(layer.values, render));
+      offroad::examples::Image image =
+          offroad::examples::render_grid(layer.display.size() > 0 ? layer.display : layer.values, render);
+      for (const Overlay& overlay : layer.overlays) {
+        offroad::examples::overlay_mask(image, *overlay.mask, overlay.colour, render.scale);
+      }
+      offroad::examples::write_png((staging / (layer.name + ".png")).string(), image);
     }
     for (const Layer& layer : layers) {
       for (const char* ext : {".npy", ".png"}) {
@@ -156,9 +185,22 @@ int main(int argc, char** argv) {
   offroad::ScanRasterizerParams raster;
   raster.roi_radius_m = options.roi_radius_m;
   raster.obstacle_threshold_m = options.obstacle_threshold_m;
+  // The rest of the mapping half: the scan alone (n = 1) through TerrainMapper. The cost function's
+  // obstacle step follows --obstacle-threshold so that the cost agrees with the obstacle layer.
+  offroad::TerrainMapperParams mapper_params;
+  mapper_params.grid = grid;
+  mapper_params.scans = 1;
+  mapper_params.rasterizer = raster;
+  mapper_params.cost_map.inflation.robot_radius_m = options.robot_radius_m;
+  if (options.obstacle_threshold_m > 0.0f) {
+    mapper_params.cost.obstacle_step_height_m = options.obstacle_threshold_m;
+    mapper_params.cost.lethal_step_height_m =
+        std::max(mapper_params.cost.lethal_step_height_m, options.obstacle_threshold_m);
+  }
   try {
     grid.validate();
     raster.validate();
+    mapper_params.validate();
   } catch (const offroad::InvalidParameter& e) {
     usage_error(e.what());
   }
@@ -185,7 +227,13 @@ int main(int argc, char** argv) {
   const offroad::ScanStats stats = rasterizer.rasterize(scan.cloud.points(), sensor_to_world, layers);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
-  std::vector<Layer> out(4);
+  offroad::TerrainMapper<> mapper(mapper_params);
+  const auto mapper_start = std::chrono::steady_clock::now();
+  const offroad::TerrainMapperStats& mapped = mapper.update(scan.cloud.points(), sensor_to_world);
+  const double mapper_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - mapper_start).count();
+
+  std::vector<Layer> out(8);
   out[0].name = "max_height";
   out[1].name = "min_height";
   out[2].name = "certainty";
@@ -206,7 +254,39 @@ int main(int argc, char** argv) {
     out[static_cast<std::size_t>(k)].render.min_value = 0.0f;
     out[static_cast<std::size_t>(k)].render.max_value = 1.0f;
   }
+
+  // The composed layers; obstacles (the mask the cost function saw) are marked in every preview.
+  const GridArray<float> obstacle_mask = mapper.obstacle_mask().cast<float>();
+  const GridArray<float> lethal_mask = (mapper.cost() == offroad::kLethalCost).cast<float>();
+  out[4].name = "height_filled";
+  out[5].name = "certainty_filled";
+  out[6].name = "gradient";
+  out[7].name = "cost";
+  out[4].values = mapper.height_filled();
+  out[5].values = mapper.certainty_filled();
+  out[6].values = mapper.slope();
+  out[7].values = mapper.cost();
+  out[4].render = out[0].render;   // the height colour range
+  out[5].render = out[2].render;   // grey, 0..1
+  out[6].render.min_value = 0.0f;  // 0..1 m/m (45 degrees); steeper saturates
+  out[6].render.max_value = 1.0f;
+  // Cost preview: log(1 + cost) from 0 to the obstacle cost, so terrain costs (0..~10) and
+  // obstacle costs (100) both read; lethal (+inf) cells are painted red over it.
+  const float top = std::log1p(mapper_params.cost.obstacle_cost);
+  out[7].display = out[7].values.min(mapper_params.cost.obstacle_cost).log1p();
+  out[7].render.min_value = 0.0f;
+  out[7].render.max_value = top;
+  for (int k = 4; k < 8; ++k)
+    out[static_cast<std::size_t>(k)].overlays.push_back({&obstacle_mask, offroad::examples::kObstacleMagenta});
+  out[7].overlays.push_back({&lethal_mask, offroad::examples::kRed});
   write_outputs(out, options.out);
+
+  long supported = 0;
+  for (Eigen::Index i = 0; i < mapper.certainty_filled().size(); ++i) {
+    supported += mapper.certainty_filled()(i) >= mapper_params.fill.min_support ? 1 : 0;
+  }
+  std::printf("filled=%ld supported=%ld lethal=%ld mapper_ms=%.3f\n", mapped.fill.filled, supported, mapped.cost.lethal,
+              mapper_ms);
 
   const std::size_t rejected = stats.points_rejected + scan.stats.zero_points_dropped;
   std::printf("points_in=%zu points_used=%zu points_rejected=%zu cells_observed=%zu obstacles=%zu ms=%.3f\n",

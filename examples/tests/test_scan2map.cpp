@@ -17,6 +17,7 @@
 #include "offroad/io/kitti_reader.hpp"
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
 
 namespace {
@@ -116,9 +117,36 @@ TEST_F(Scan2MapTool, SyntheticScanLandsInTheExpectedCells) {
   EXPECT_EQ(obst(b.y(), b.x()), 0.0f);
   EXPECT_EQ(cert.sum(), 2.0f);
   EXPECT_EQ(max_h.isNaN().count(), 64 * 64 - 2);
-  for (const char* png : {"max_height.png", "min_height.png", "certainty.png", "obstacle.png"}) {
-    EXPECT_TRUE(fs::exists(dir_ / "out" / png)) << png;
+  for (const char* stem :
+       {"max_height", "min_height", "certainty", "obstacle", "height_filled", "certainty_filled", "gradient", "cost"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "out" / (std::string(stem) + ".png"))) << stem;
+    const auto layer = offroad::read_npy_float32((dir_ / "out" / (std::string(stem) + ".npy")).string());
+    EXPECT_EQ(layer.rows(), 64) << stem;
+    EXPECT_EQ(layer.cols(), 64) << stem;
   }
+  EXPECT_FALSE(fs::exists(dir_ / "out" / ".offroad_scan2map.partial"));  // the staging folder is gone
+  // The composed layers: the obstacle cell keeps its height and costs at least the obstacle cost;
+  // with the default 0.6 m robot radius at 0.5 m cells its 4-neighbours are inflated, the cells
+  // two away are not.
+  const auto filled = offroad::read_npy_float32((dir_ / "out" / "height_filled.npy").string());
+  const auto cost = offroad::read_npy_float32((dir_ / "out" / "cost.npy").string());
+  EXPECT_EQ(filled(a.y(), a.x()), max_h(a.y(), a.x()));
+  EXPECT_EQ(cost(a.y(), a.x()), 100.0f);  // step 0.8 m: an obstacle, not lethal (> 1 m)
+  EXPECT_EQ(cost(a.y(), a.x() + 1), 100.0f);
+  EXPECT_LT(cost(a.y(), a.x() + 2), 100.0f);
+  EXPECT_LT(cost(b.y(), b.x()), 100.0f);
+
+  // --robot-radius: 1.0 m = 2 cells reaches two cells away.
+  const ToolRun wide =
+      run("--kitti " + scan.string() +
+          " --pose 10,-5,2,0,0,1.5707963267948966 --size 64 --resolution 0.5 --robot-radius 1.0 --out " +
+          (dir_ / "wide").string());
+  ASSERT_EQ(wide.status, 0) << wide.err;
+  const auto wide_cost = offroad::read_npy_float32((dir_ / "wide" / "cost.npy").string());
+  EXPECT_EQ(wide_cost(a.y(), a.x() + 2), 100.0f);
+  EXPECT_LT(wide_cost(a.y(), a.x() + 3), 100.0f);
+  EXPECT_EQ(run("--kitti " + scan.string() + " --robot-radius -1 --out " + (dir_ / "bad").string()).status, 2);
+  EXPECT_TRUE(!fs::exists(dir_ / "bad") || fs::is_empty(dir_ / "bad"));
 }
 
 TEST_F(Scan2MapTool, PcdInputGivesTheSameLayersAsKitti) {
@@ -162,6 +190,28 @@ TEST_F(Scan2MapTool, RealRellisScanMatchesTheLibraryCellByCell) {
   ASSERT_EQ(got.rows(), 512);
   EXPECT_TRUE((got.isNaN() == expected.isNaN()).all());
   EXPECT_TRUE((got.isNaN() || got == expected).all());
+
+  // The composed layers equal TerrainMapper's (n = 1, defaults) in-process, bit for bit.
+  offroad::TerrainMapperParams params;
+  params.scans = 1;
+  offroad::TerrainMapper<> mapper(params);
+  mapper.update(cloud.cloud.points(), pose);
+  const std::pair<const char*, const offroad::GridArray<float>*> composed[] = {
+      {"height_filled", &mapper.height_filled()},
+      {"certainty_filled", &mapper.certainty_filled()},
+      {"gradient", &mapper.slope()},
+      {"cost", &mapper.cost()}};
+  for (const auto& [stem, want] : composed) {
+    const auto file = offroad::read_npy_float32((dir_ / "out" / (std::string(stem) + ".npy")).string());
+    ASSERT_EQ(file.rows(), 512) << stem;
+    ASSERT_EQ(file.cols(), 512) << stem;
+    EXPECT_TRUE((file.isNaN() == want->isNaN()).all()) << stem;
+    EXPECT_TRUE((file.isNaN() || file == *want).all()) << stem;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / (std::string(stem) + ".png"))) << stem;
+  }
+  EXPECT_GT(mapper.stats().fill.filled, 1000);
+  EXPECT_GT((mapper.cost() == offroad::kLethalCost).count(), 0);
+  EXPECT_EQ(mapper.stats().scan.obstacle_cells, stats.obstacle_cells);
 }
 
 TEST_F(Scan2MapTool, MissingFileFailsWithOneLineAndNoOutput) {
