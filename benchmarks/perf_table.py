@@ -64,20 +64,21 @@ def main():
     ctx = data.get("context", {})
     print(f"Machine: {ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, "
           f"{ctx.get('library_build_type')} Google Benchmark, run {ctx.get('date')}\n")
-    print("| benchmark | goal | median | met | counters |")
-    print("|---|---|---|---|---|")
+    print("| benchmark | goal | median CPU | median wall | met (CPU) | counters |")
+    print("|---|---|---|---|---|---|")
     for b in data["benchmarks"]:
-        if b.get("aggregate_name", "median") != "median" or b.get("run_type") == "iteration" and "aggregate_name" in b:
+        if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
             continue
         name = b.get("run_name", b["name"]).replace("_median", "")
-        ns = b["real_time"] * UNIT_NS[b.get("time_unit", "ns")]
+        ns = b["cpu_time"] * UNIT_NS[b.get("time_unit", "ns")]
+        wall = b["real_time"] * UNIT_NS[b.get("time_unit", "ns")]
         goal_text, goal_ns = goal_for(name)
         met = "" if goal_ns is None else ("yes" if ns <= goal_ns else "**no**")
         skip = {"name", "run_name", "run_type", "repetitions", "repetition_index", "threads", "iterations",
                 "real_time", "cpu_time", "time_unit", "aggregate_name", "aggregate_unit", "family_index",
                 "per_family_instance_index", "error_occurred", "error_message"}
         counters = ", ".join(f"{k}={v:.4g}" for k, v in b.items() if k not in skip and isinstance(v, (int, float)))
-        print(f"| `{name}` | {goal_text} | {fmt_time(ns)} | {met} | {counters} |")
+        print(f"| `{name}` | {goal_text} | {fmt_time(ns)} | {fmt_time(wall)} | {met} | {counters} |")
 
 
 if __name__ == "__main__":
