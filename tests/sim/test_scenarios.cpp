@@ -82,7 +82,7 @@ void straight_line(const Scenario& s, double& min_clearance, double& max_slope) 
   }
 }
 
-class ScenarioTest : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
+class ScenarioTest : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
 
 TEST_P(ScenarioTest, FeasibleAndShapedAsSpecified) {
   const auto [name, seed] = GetParam();
@@ -157,7 +157,7 @@ TEST_P(ScenarioTest, FeasibleAndShapedAsSpecified) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioTest,
-                         ::testing::Combine(::testing::Values("cones", "trail", "forest", "hills"),
+                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"), std::string("forest"), std::string("hills")),
                                             ::testing::Range(1, 6)));
 
 TEST(Scenario, LayoutIsDeterminedBySeed) {
@@ -299,7 +299,7 @@ double drive_route(const Scenario& s, double speed, double lookahead, double max
   return -1.0;
 }
 
-class ScenarioDrive : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
+class ScenarioDrive : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
 
 TEST_P(ScenarioDrive, RouteIsDrivableAtTestSpeedsWithoutCollision) {
   const auto [name, seed] = GetParam();
@@ -329,7 +329,7 @@ TEST_P(ScenarioDrive, RouteIsDrivableAtTestSpeedsWithoutCollision) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioDrive,
-                         ::testing::Combine(::testing::Values("cones", "trail", "forest", "hills"),
+                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"), std::string("forest"), std::string("hills")),
                                             ::testing::Range(1, 6)));
 
 }  // namespace
