@@ -106,9 +106,9 @@ BENCHMARK(BM_ScanInsertRellis)->Name("ScanInsert/rellis_vlp32c")->Unit(benchmark
 
 /// Push one rasterized 60k-point scan into a full ring of n and produce the fused, vehicle-centred
 /// max / min height, certainty and obstacle layers at 512 x 512 (rasterization is ScanInsert).
-void BM_RingFuse(benchmark::State& state) {
+void ring_fuse(benchmark::State& state, int scans) {
   offroad::CircularMapBufferParams params;  // 512 x 512, 0.2 m
-  params.scans = static_cast<int>(state.range(0));
+  params.scans = scans;
   offroad::CircularMapBuffer buffer(params);
   const Cloud cloud = synthetic_vlp32c();
   const Eigen::Map<const Cloud> points(cloud.data(), cloud.rows(), 4);
@@ -131,8 +131,10 @@ void BM_RingFuse(benchmark::State& state) {
   }
   state.counters["cells_per_scan"] = static_cast<double>(scan_a.observed_cells().size());
 }
-BENCHMARK(BM_RingFuse)->Name("RingFuse/n:1")->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_RingFuse)->Name("RingFuse/n:10")->Arg(10)->Unit(benchmark::kMicrosecond);
+void BM_RingFuse1(benchmark::State& state) { ring_fuse(state, 1); }
+void BM_RingFuse10(benchmark::State& state) { ring_fuse(state, 10); }
+BENCHMARK(BM_RingFuse1)->Name("RingFuse/n:1")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RingFuse10)->Name("RingFuse/n:10")->Unit(benchmark::kMicrosecond);
 
 /// The vehicle moves 1 m: the ROI of a full n = 10 ring follows, clearing the leaving cells in
 /// every scan of the ring.
