@@ -176,6 +176,73 @@ TEST(ScanRasterizer, InvalidParametersNameTheField) {
   }
 }
 
+// Bad input at scale: 2 million points, a fifth of them NaN, Inf, |coordinate| = 1e6 (beyond
+// max_abs_coordinate_m) or all-zero, through the default rasterizer on the paper's 512 x 512 map.
+// The invalid ones are skipped and counted; every cell equals the brute-force reference. All-zero
+// points are NOT rejected here (the readers drop them): they are finite and land in the sensor's
+// cell at the sensor's height, as the reference says. An empty scan then gives an empty scan.
+TEST(ScanRasterizer, TwoMillionPointsWithBadOnesAndAnEmptyScan) {
+  const std::uint64_t seed = 2000000;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> coord(-30.0f, 30.0f);
+  std::uniform_real_distribution<float> height(-2.0f, 2.0f);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const Eigen::Index count = 2000000;
+  Cloud cloud(count, 4);
+  std::size_t bad = 0, zero = 0;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    cloud.row(i) << coord(rng), coord(rng), height(rng), 1.0f;
+    const auto axis = static_cast<Eigen::Index>(rng() % 3);
+    switch (rng() % 20) {
+      case 0:
+        cloud(i, axis) = nan;
+        ++bad;
+        break;
+      case 1:
+        cloud(i, axis) = (rng() % 2) ? inf : -inf;
+        ++bad;
+        break;
+      case 2:
+        cloud(i, axis) = (rng() % 2) ? 1e6f : -1e6f;
+        ++bad;
+        break;
+      case 3:
+        cloud.row(i).head<3>().setZero();
+        ++zero;
+        break;
+      default:
+        break;
+    }
+  }
+  WrappingGridParams grid;  // 512 x 512 at 0.2 m
+  ScanRasterizerParams params;
+  ScanLayers layers(grid);
+  ScanRasterizer rasterizer(params);
+  const auto pose = pose_from(-12.3, 45.6, 1.1, 0.02, -0.03, 0.7);
+  const auto stats = rasterizer.rasterize(cloud, pose, layers);
+  ASSERT_TRUE(stats.pose_valid);
+  EXPECT_EQ(stats.points_invalid, bad);
+  EXPECT_GT(bad, 250000u);
+  EXPECT_GT(zero, 80000u);
+  expect_matches(brute_force(cloud, pose, grid, params), layers, stats, params, static_cast<std::size_t>(count));
+  // The all-zero points sit in the sensor's cell at the sensor's height.
+  const auto sensor_cell = layers.cell(static_cast<std::int64_t>(std::floor(-12.3 / grid.resolution_m)),
+                                       static_cast<std::int64_t>(std::floor(45.6 / grid.resolution_m)));
+  ASSERT_TRUE(sensor_cell.has_value());
+  EXPECT_EQ(sensor_cell->certainty, 1.0f);
+
+  // An empty scan: nothing counted, nothing observed, the layers are fresh.
+  const Cloud empty(0, 4);
+  const auto none = rasterizer.rasterize(empty, pose, layers);
+  EXPECT_TRUE(none.pose_valid);
+  EXPECT_EQ(none.points_in, 0u);
+  EXPECT_EQ(none.points_used, 0u);
+  EXPECT_EQ(none.cells_observed, 0u);
+  EXPECT_EQ(layers.observed_cells().size(), 0u);
+  expect_matches(brute_force(empty, pose, grid, params), layers, none, params, 0);
+}
+
 /// KITTI layout: little-endian float32 x, y, z, intensity; test-local reader.
 Cloud read_kitti(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -272,6 +272,78 @@ TEST(TerrainMapper, NonFinitePoseChangesNothing) {
   EXPECT_TRUE(mapper.height_filled().isNaN().all());
 }
 
+/// A pose jump longer than the map (12.8 m here, the jump 1 km): every cell is cleared, the map is
+/// unknown except for what the new scan sees; an absurd pose (1e30 m) is rejected, nothing changes.
+TEST(TerrainMapper, PoseJumpLargerThanTheMapClearsEverything) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 64;
+  p.scans = 10;
+  TerrainMapper<> mapper(p);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = -20; i <= 20; ++i) {
+    for (int j = -20; j <= 20; ++j)
+      points.emplace_back(0.15f * static_cast<float>(i), 0.15f * static_cast<float>(j), -1.0f);
+  }
+  for (int k = 0; k < 3; ++k) mapper.update(points, sensor_pose(0.1f * static_cast<float>(k), 0, 1));
+  ASSERT_GT((mapper.fused().certainty > 0.0f).count(), 500);
+
+  const std::vector<Eigen::Vector3f> none;
+  const TerrainMapperStats& jump = mapper.update(none, sensor_pose(1000.0f, -1000.0f, 1));
+  EXPECT_TRUE(jump.pose_valid);
+  EXPECT_TRUE((mapper.fused().certainty == 0.0f).all());
+  EXPECT_TRUE(mapper.fused().max_height_m.isNaN().all());
+  EXPECT_TRUE(mapper.height_filled().isNaN().all());
+  EXPECT_TRUE((mapper.cost() == p.cost.unknown_cost).all());
+  EXPECT_EQ(mapper.geometry().origin_gx, static_cast<std::int64_t>(std::floor(1000.0 / 0.2)) - 32);
+
+  // A scan after the jump sees only itself: the observed cells are exactly the new scan's.
+  const TerrainMapperStats& after = mapper.update(points, sensor_pose(1000.0f, -1000.0f, 1));
+  EXPECT_EQ((mapper.fused().certainty > 0.0f).count(), static_cast<Eigen::Index>(after.scan.cells_observed));
+  EXPECT_TRUE((mapper.fused().max_height_m.isNaN() == (mapper.fused().certainty == 0.0f)).all());
+
+  const GridArray<float> before = mapper.cost();
+  const TerrainMapperStats& absurd = mapper.update(points, sensor_pose(1e30f, 0, 1));
+  EXPECT_FALSE(absurd.pose_valid);
+  EXPECT_EQ(absurd.scan.points_invalid, points.size());
+  EXPECT_TRUE((mapper.cost() == before).all());
+}
+
+/// An empty scan is a scan that observed nothing: it enters the ring like any other. Heights of
+/// cells seen before stay; their certainty drops by the weights; with n = 1 the map is unknown.
+TEST(TerrainMapper, EmptyScanAgesTheRingAndKeepsHeights) {
+  for (const int n : {1, 2}) {
+    TerrainMapperParams p;
+    p.grid.size_cells = 64;
+    p.scans = n;
+    TerrainMapper<> mapper(p);
+    std::vector<Eigen::Vector3f> points;
+    for (int i = -10; i <= 10; ++i) points.emplace_back(0.2f * static_cast<float>(i) + 0.1f, 0.1f, -1.0f);
+    mapper.update(points, sensor_pose(0, 0, 1));
+    const GridArray<float> height = mapper.fused().max_height_m;
+    const GridArray<float> certainty = mapper.fused().certainty;
+    ASSERT_EQ((certainty == 1.0f).count(), 21);
+    const std::vector<Eigen::Vector3f> none;
+    const TerrainMapperStats& s = mapper.update(none, sensor_pose(0, 0, 1));
+    EXPECT_TRUE(s.pose_valid);
+    EXPECT_EQ(s.scan.points_in, 0u);
+    EXPECT_EQ(s.scan.cells_observed, 0u);
+    if (n == 1) {
+      EXPECT_TRUE((mapper.fused().certainty == 0.0f).all());
+      EXPECT_TRUE(mapper.fused().max_height_m.isNaN().all());
+    } else {
+      // Weights: the empty scan 2/2, the old one 1/2, so certainty = (1/2) / (3/2) = 1/3.
+      for (Eigen::Index i = 0; i < height.size(); ++i) {
+        if (certainty(i) == 1.0f) {
+          EXPECT_EQ(mapper.fused().max_height_m(i), height(i));
+          EXPECT_NEAR(mapper.fused().certainty(i), 1.0f / 3.0f, 1e-6f);
+        } else {
+          EXPECT_EQ(mapper.fused().certainty(i), 0.0f);
+        }
+      }
+    }
+  }
+}
+
 /// A user cost function (a lambda) is used per cell.
 TEST(TerrainMapper, CustomCostFunction) {
   TerrainMapperParams p;

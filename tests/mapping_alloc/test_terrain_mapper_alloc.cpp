@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <vector>
 
@@ -19,6 +20,11 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// GCC 12 inlines these replacements into the tests and then calls the malloc / free pair
+// "mismatched" (a false positive that appears or not with the inlining of unrelated tests).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
@@ -71,6 +77,47 @@ TEST(TerrainMapperAlloc, UpdateAllocatesNothing) {
   const long allocations = g_allocations.load() - before;
   EXPECT_EQ(allocations, 0);
   EXPECT_GT(cells, 25 * 5000);
+}
+
+/// Bad input does not allocate either: after one warm-up scan, a 2-million-point scan (a fifth of
+/// it NaN / Inf / 1e6 m / all-zero) and an empty scan cost not one allocation. Synthetic: runs
+/// without the shared data.
+TEST(TerrainMapperAlloc, TwoMillionPointAndEmptyScansAllocateNothing) {
+  // Eigen storage (aligned malloc, not operator new): the counter sees only the mapper.
+  using Cloud = Eigen::Matrix<float, Eigen::Dynamic, 4, Eigen::RowMajor>;
+  Cloud big(2000000, 4);
+  const float bad[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), 1e6f, 0.0f};
+  std::size_t invalid = 0;
+  for (Eigen::Index i = 0; i < big.rows(); ++i) {
+    // A deterministic spread over +-30 m and +-2 m of height.
+    const float a = static_cast<float>(i % 1201) * 0.05f - 30.0f;
+    const float b = static_cast<float>((i / 1201) % 1201) * 0.05f - 30.0f;
+    big.row(i) << a, b, static_cast<float>(i % 41) * 0.1f - 2.0f, 1.0f;
+    if (i % 5 == 0) {
+      const float v = bad[(i / 5) % 4];
+      if (v == 0.0f) {
+        big.row(i).head<3>().setZero();
+      } else {
+        big(i, i % 3) = v;
+        ++invalid;
+      }
+    }
+  }
+  const Cloud none(0, 4);
+  TerrainMapperParams params;
+  TerrainMapper<> mapper(params);
+  mapper.update(big, pose_at(0.0f, 0.0f, 0.0f));  // warm-up: the ring's cell lists reach their size
+  const long before = g_allocations.load();
+  const TerrainMapperStats& stats = mapper.update(big, pose_at(0.3f, 0.1f, 0.05f));
+  const std::size_t points_in = stats.scan.points_in, points_invalid = stats.scan.points_invalid;
+  mapper.update(none, pose_at(0.6f, 0.2f, 0.1f));
+  const std::size_t empty_in = mapper.stats().scan.points_in;
+  mapper.update(big, pose_at(0.9f, 0.3f, 0.15f));
+  const long allocations = g_allocations.load() - before;
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(points_in, static_cast<std::size_t>(big.rows()));
+  EXPECT_EQ(points_invalid, invalid);
+  EXPECT_EQ(empty_in, 0u);
 }
 
 }  // namespace

@@ -118,6 +118,41 @@ TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
   EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status, AStarStatus::InvalidStart);
 }
 
+/// World goals at 1e9 m (and 1e300 m) are projected into the map like any outside goal; a start
+/// that far is InvalidStart; a goal with one NaN coordinate is InvalidGoal.
+TEST(AStarGridEdgeCases, GoalABillionMetresAwayIsProjected) {
+  World world(20, 10, 0.5);
+  world.geometry.origin_gx = -7;
+  world.geometry.origin_gy = 3;
+  for (int y = 2; y < 10; ++y) world.block(8, y);
+  offroad::AStarGrid astar;
+  const Eigen::Vector2d start_xy = world.geometry.cell_center(2, 4);
+  struct Case {
+    Eigen::Vector2d goal;
+    Eigen::Vector2i cell;
+  };
+  const Case cases[] = {{{1e9, start_xy.y()}, {19, 4}},
+                        {{-1e9, start_xy.y()}, {0, 4}},
+                        {{1e9, 1e9}, {19, 9}},
+                        {{1e300, -1e300}, {19, 0}},
+                        {{-1e9, -1e9}, {0, 0}}};
+  for (const Case& c : cases) {
+    const auto r = astar.plan_world(world.view(), start_xy, c.goal);
+    ASSERT_EQ(r.status, AStarStatus::Reached) << c.goal.transpose();
+    EXPECT_TRUE(r.goal_projected);
+    EXPECT_EQ(r.goal_cell, c.cell);
+    EXPECT_EQ(r.end_cell, c.cell);
+    // The same search as planning to the projected cell directly.
+    const auto direct = astar.plan(world.view(), {2, 4}, c.cell);
+    EXPECT_EQ(r.cost, direct.cost);
+    EXPECT_EQ(r.cells, direct.cells);
+  }
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(1e9, 0.0), start_xy).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(-1e300, 1e300), start_xy).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(1e9, NAN)).status, AStarStatus::InvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-INFINITY, 0.0)).status, AStarStatus::InvalidGoal);
+}
+
 TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
   const std::uint64_t seed = 5;
   OFFROAD_PRINT_SEED(seed);
