@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "offroad/grid/wrapping_grid_map.hpp"
@@ -263,6 +264,34 @@ TEST(WrappingGridMap, MoveLongerThanTheMapClearsEverything) {
   const auto cleared = map.move_roi_to(16 * 0.5 * 3.0, 0.0);  // 3 N away
   EXPECT_EQ(*cleared, 256u);
   for (int i = 0; i < 256; ++i) EXPECT_EQ(map.storage(static_cast<std::size_t>(i)), -7);
+}
+
+TEST(WrappingGridMap, NonFiniteOrAbsurdMovesAndLookupsAreRejected) {
+  WrappingGridParams params;
+  params.size_cells = 16;
+  params.resolution_m = 0.5;
+  WrappingGridMap<std::int32_t> map(params, -7);
+  ASSERT_TRUE(map.move_roi_to(3.2, -1.7).has_value());
+  map.for_each_in_roi(
+      [](std::int64_t gx, std::int64_t gy, std::int32_t& v) { v = static_cast<std::int32_t>(gx * 100 + gy); });
+  const auto roi = map.roi();
+  std::vector<std::int32_t> before;
+  for (int i = 0; i < 256; ++i) before.push_back(map.storage(static_cast<std::size_t>(i)));
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  // 1e300 m and 1e16 m are beyond WrapIndex::kMaxAbsCell (4e15 cells); 1e9 m is a legal far move.
+  for (const auto& xy : {std::pair{nan, 0.0}, std::pair{0.0, -inf}, std::pair{1e300, 0.0}, std::pair{0.0, -1e16}}) {
+    EXPECT_FALSE(map.move_roi_to(xy.first, xy.second).has_value()) << xy.first << "," << xy.second;
+    EXPECT_FALSE(map.get_at(xy.first, xy.second).has_value());
+    EXPECT_FALSE(map.set_at(xy.first, xy.second, 1));
+  }
+  EXPECT_EQ(map.roi().origin_gx, roi.origin_gx);
+  EXPECT_EQ(map.roi().origin_gy, roi.origin_gy);
+  for (int i = 0; i < 256; ++i)
+    EXPECT_EQ(map.storage(static_cast<std::size_t>(i)), before[static_cast<std::size_t>(i)]);
+  const auto far = map.move_roi_to(1e9, -1e9);
+  ASSERT_TRUE(far.has_value());
+  EXPECT_EQ(*far, 256u);
+  EXPECT_EQ(map.roi().origin_gx, static_cast<std::int64_t>(std::floor(1e9 / 0.5)) - 8);
 }
 
 TEST(WrappingGridMap, PowerOfTwoAndOtherSizesWrapTheSame) {
