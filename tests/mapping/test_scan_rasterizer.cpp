@@ -58,7 +58,7 @@ Reference brute_force(const Cloud& cloud, const Eigen::Isometry3f& pose, const W
   const auto ry = static_cast<std::int64_t>(std::floor(static_cast<double>(pose.translation().y()) / res)) - roi / 2;
   for (Eigen::Index i = 0; i < cloud.rows(); ++i) {
     const Eigen::Vector3f p = cloud.row(i).head<3>().transpose();
-    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > params.max_abs_coordinate_m) {
+    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > params.max_abs_coordinate_m || p.isZero(0.0f)) {
       ++ref.invalid;
       continue;
     }
@@ -179,8 +179,8 @@ TEST(ScanRasterizer, InvalidParametersNameTheField) {
 // Bad input at scale: 2 million points, a fifth of them NaN, Inf, |coordinate| = 1e6 (beyond
 // max_abs_coordinate_m) or all-zero, through the default rasterizer on the paper's 512 x 512 map.
 // The invalid ones are skipped and counted; every cell equals the brute-force reference. All-zero
-// points are NOT rejected here (the readers drop them): they are finite and land in the sensor's
-// cell at the sensor's height, as the reference says. An empty scan then gives an empty scan.
+// points are a driver's "no return": skipped and counted as invalid, so the sensor's own cell stays
+// unobserved. An empty scan then gives an empty scan.
 TEST(ScanRasterizer, TwoMillionPointsWithBadOnesAndAnEmptyScan) {
   const std::uint64_t seed = 2000000;
   OFFROAD_PRINT_SEED(seed);
@@ -222,15 +222,10 @@ TEST(ScanRasterizer, TwoMillionPointsWithBadOnesAndAnEmptyScan) {
   const auto pose = pose_from(-12.3, 45.6, 1.1, 0.02, -0.03, 0.7);
   const auto stats = rasterizer.rasterize(cloud, pose, layers);
   ASSERT_TRUE(stats.pose_valid);
-  EXPECT_EQ(stats.points_invalid, bad);
+  EXPECT_EQ(stats.points_invalid, bad + zero);
   EXPECT_GT(bad, 250000u);
   EXPECT_GT(zero, 80000u);
   expect_matches(brute_force(cloud, pose, grid, params), layers, stats, params, static_cast<std::size_t>(count));
-  // The all-zero points sit in the sensor's cell at the sensor's height.
-  const auto sensor_cell = layers.cell(static_cast<std::int64_t>(std::floor(-12.3 / grid.resolution_m)),
-                                       static_cast<std::int64_t>(std::floor(45.6 / grid.resolution_m)));
-  ASSERT_TRUE(sensor_cell.has_value());
-  EXPECT_EQ(sensor_cell->certainty, 1.0f);
 
   // An empty scan: nothing counted, nothing observed, the layers are fresh.
   const Cloud empty(0, 4);

@@ -53,7 +53,7 @@ struct ScanStats {
   std::size_t points_in = 0;
   std::size_t points_used = 0;
   std::size_t points_rejected = 0;     ///< invalid + outside the ROI
-  std::size_t points_invalid = 0;      ///< NaN, Inf or |coordinate| > max_abs_coordinate_m
+  std::size_t points_invalid = 0;      ///< NaN, Inf, all-zero ("no return") or |coordinate| > max_abs_coordinate_m
   std::size_t points_outside_roi = 0;  ///< beyond roi_radius_m or outside the map's ROI square
   std::size_t cells_observed = 0;
   std::size_t obstacle_cells = 0;
@@ -203,10 +203,13 @@ class ScanRasterizer {
       const float px = x_[i];
       const float py = y_[i];
       const float pz = z_[i];
-      // |c| <= lim is false for NaN and Inf: one comparison validates a coordinate.
+      // |c| <= lim is false for NaN and Inf: one comparison validates a coordinate. An all-zero
+      // point is a driver's "no return" (no real return has zero range) and is invalid too.
       const std::int32_t valid = static_cast<std::int32_t>(std::abs(px) <= lim) &
                                  static_cast<std::int32_t>(std::abs(py) <= lim) &
-                                 static_cast<std::int32_t>(std::abs(pz) <= lim);
+                                 static_cast<std::int32_t>(std::abs(pz) <= lim) &
+                                 (static_cast<std::int32_t>(px != 0.0f) | static_cast<std::int32_t>(py != 0.0f) |
+                                  static_cast<std::int32_t>(pz != 0.0f));
       const float wx = f.r[0] * px + f.r[1] * py + f.r[2] * pz + f.t[0];
       const float wy = f.r[3] * px + f.r[4] * py + f.r[5] * pz + f.t[1];
       const float wz = f.r[6] * px + f.r[7] * py + f.r[8] * pz + f.t[2];
