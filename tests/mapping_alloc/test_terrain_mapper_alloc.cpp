@@ -52,9 +52,10 @@ Eigen::Isometry3f pose_at(float x, float y, float yaw) {
 
 TEST(TerrainMapperAlloc, CountingWorks) {
   const long before = g_allocations.load();
-  std::vector<int>* v = new std::vector<int>(100);
-  delete v;
-  EXPECT_GE(g_allocations.load() - before, 2);  // the vector object and its buffer
+  // A direct call of the replaceable function: unlike a new-expression, it may not be elided.
+  void* p = ::operator new(64);
+  ::operator delete(p);
+  EXPECT_EQ(g_allocations.load() - before, 1);
 }
 
 /// The real scan, n = 10, moving 0.3 m per scan over 25 updates (the ring wraps, scans expire,
@@ -96,11 +97,11 @@ TEST(TerrainMapperAlloc, TwoMillionPointAndEmptyScansAllocateNothing) {
     if (i % 5 == 0) {
       const float v = bad[(i / 5) % 4];
       if (v == 0.0f) {
-        big.row(i).head<3>().setZero();
+        big.row(i).head<3>().setZero();  // "no return": invalid too
       } else {
         big(i, i % 3) = v;
-        ++invalid;
       }
+      ++invalid;
     }
   }
   const Cloud none(0, 4);
