@@ -251,6 +251,8 @@ class AStarGrid {
     heap_.reset(new Entry[queue_capacity]);
     flood_.reset(new std::uint32_t[static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 1]);
     stack_.reset(new Entry[queue_capacity]);
+    links_.reset(new Link[queue_capacity]);
+    ring_.reset(new std::uint32_t[kRing]);
     generation_ = 0;
   }
 
@@ -380,6 +382,19 @@ class AStarGrid {
       }
     }
     uniform_costs_ = !(hi > lo);
+    // The bucket queue needs the largest free factor (it bounds the spread of open keys).
+    // Factors are positive, so their bits order as int32 (inf, +NaN above 0x7f800000, -NaN
+    // negative): an integer max over the finite ones vectorizes where a float max cannot.
+    std::int32_t max_bits = 0;
+    {
+      const float* const f = factor_.get();
+      for (std::size_t i = 0; i < cells; ++i) {
+        std::int32_t bits;
+        std::memcpy(&bits, f + i, sizeof bits);
+        max_bits = std::max(max_bits, bits < 0x7f800000 ? bits : 0);
+      }
+    }
+    std::memcpy(&max_factor_, &max_bits, sizeof max_factor_);
   }
 
   bool free_at(std::uint32_t index) const { return factor_[index] < kLethalCost; }
@@ -455,17 +470,27 @@ class AStarGrid {
     const bool cut = params_.corner_cutting == CornerCutting::Allowed;
     // Uniform costs (occupancy grids, MovingAI) make f a sum of 1 and sqrt(2) steps with many exact
     // ties: the radix heap wins there (1.5 vs 2.8 ms on Berlin_0_512); graded maps use the binary heap.
-    const bool radix = uniform_costs_;
+    // Graded maps use the bucket queue when the key spread bound is usable (finite, not huge).
+    const double spread = 4.0 * kSqrt2 * static_cast<double>(max_factor_) * 1.0625 + 1e-30;
+    Queue queue = uniform_costs_ ? Queue::Radix : Queue::Binary;
+    // Float keys round by up to an ulp of f; any f is below cells * 2 sqrt(2) * max_factor, so
+    // keeping cells under 2^22 keeps rounding far inside the ring's spare half. Larger maps and
+    // extreme factors use the binary heap.
+    const std::size_t cells = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+    if (!uniform_costs_ && max_factor_ > 0.0f && max_factor_ < 1e6f && cells < (std::size_t{1} << 22)) {
+      queue = Queue::Bucket;
+      bucket_inv_width_ = static_cast<double>(kRing / 2) / spread;
+    }
     SearchOutcome outcome{};
     switch (params_.heuristic) {
       case AStarHeuristic::Octile:
-        outcome = dispatch<AStarHeuristic::Octile>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Octile>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
       case AStarHeuristic::Euclidean:
-        outcome = dispatch<AStarHeuristic::Euclidean>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Euclidean>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
       case AStarHeuristic::Zero:
-        outcome = dispatch<AStarHeuristic::Zero>(cut, radix, start, goal, hscale, goal_lethal, stop_d2);
+        outcome = dispatch<AStarHeuristic::Zero>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
     }
     out.expansions = outcome.expansions;
@@ -484,12 +509,25 @@ class AStarGrid {
     std::size_t expansions;
   };
 
-  template <AStarHeuristic H, typename... Args>
-  SearchOutcome dispatch(bool cut, bool radix, Args&&... args) {
-    if (cut) {
-      return radix ? run<H, true, true>(std::forward<Args>(args)...) : run<H, true, false>(std::forward<Args>(args)...);
+  enum class Queue : std::uint8_t { Radix, Binary, Bucket };
+
+  template <AStarHeuristic H, bool kCut, typename... Args>
+  SearchOutcome dispatch_queue(Queue queue, Args&&... args) {
+    switch (queue) {
+      case Queue::Radix:
+        return run<H, kCut, Queue::Radix>(std::forward<Args>(args)...);
+      case Queue::Binary:
+        return run<H, kCut, Queue::Binary>(std::forward<Args>(args)...);
+      case Queue::Bucket:
+        break;
     }
-    return radix ? run<H, false, true>(std::forward<Args>(args)...) : run<H, false, false>(std::forward<Args>(args)...);
+    return run<H, kCut, Queue::Bucket>(std::forward<Args>(args)...);
+  }
+
+  template <AStarHeuristic H, typename... Args>
+  SearchOutcome dispatch(bool cut, Queue queue, Args&&... args) {
+    if (cut) return dispatch_queue<H, true>(queue, std::forward<Args>(args)...);
+    return dispatch_queue<H, false>(queue, std::forward<Args>(args)...);
   }
 
   template <AStarHeuristic H>
@@ -616,6 +654,92 @@ class AStarGrid {
     return true;
   }
 
+  // On graded maps a ring of kRing buckets of width 1 / bucket_inv_width_ over the float f. With a
+  // consistent heuristic and symmetric edge costs every open key lies within twice the largest edge
+  // cost of the smallest one (f(v) <= f(u) + 2 c(u, v) for a successor v of the expanded u), and
+  // the width is chosen so that spread covers at most half the ring: keys never wrap onto the
+  // current bucket. A bucket holds a handful of entries in a singly linked list (newest first) in a
+  // preallocated pool with a free list; a pop takes the smallest key of the current bucket, the
+  // newest among equal keys (the same tie-breaking towards deeper cells as the LIFO stack).
+  struct Link {
+    std::uint32_t key;
+    std::uint32_t node;
+    std::uint32_t next;
+  };
+  static constexpr std::uint32_t kRing = 1u << 16;
+  static constexpr std::uint32_t kNil = std::numeric_limits<std::uint32_t>::max();
+  static constexpr std::uint64_t kNoBucket = std::numeric_limits<std::uint64_t>::max();
+
+  std::uint64_t bucket_abs(std::uint32_t key) const {
+    float f;
+    std::memcpy(&f, &key, sizeof f);
+    return static_cast<std::uint64_t>(static_cast<double>(f) * bucket_inv_width_);
+  }
+  void bucket_clear() {
+    std::fill(ring_.get(), ring_.get() + kRing, kNil);
+    std::fill(occupied_, occupied_ + kRing / 64, std::uint64_t{0});
+    free_head_ = kNil;
+    pool_used_ = 0;
+    open_size_ = 0;
+    current_bucket_ = kNoBucket;  // set by the first push
+  }
+  void bucket_push(std::uint32_t key, std::uint32_t node) {
+    std::uint64_t a = bucket_abs(key);
+    if (current_bucket_ == kNoBucket) {
+      current_bucket_ = a;
+    } else if (a < current_bucket_) {
+      a = current_bucket_;  // an ulp below the current minimum from rounding
+    }
+    OFFROAD_ASSERT(a - current_bucket_ < kRing, "bucket queue key spread exceeded");
+    std::uint32_t slot;
+    if (free_head_ != kNil) {
+      slot = free_head_;
+      free_head_ = links_[slot].next;
+    } else {
+      slot = pool_used_++;
+    }
+    std::uint32_t& head = ring_[static_cast<std::uint32_t>(a) & (kRing - 1)];
+    links_[slot] = Link{key, node, head};
+    head = slot;
+    const std::uint32_t r = static_cast<std::uint32_t>(a) & (kRing - 1);
+    occupied_[r >> 6] |= std::uint64_t{1} << (r & 63u);
+    ++open_size_;
+  }
+  bool bucket_pop(Entry& out) {
+    if (open_size_ == 0) return false;
+    std::uint32_t* ring = ring_.get();
+    std::uint32_t r = static_cast<std::uint32_t>(current_bucket_) & (kRing - 1);
+    if (ring[r] == kNil) {
+      // Skip empty buckets 64 at a time through the occupancy bitmap.
+      std::uint32_t w = r >> 6;
+      std::uint64_t bits = occupied_[w] & (~std::uint64_t{0} << (r & 63u));
+      while (bits == 0) {
+        w = (w + 1) & (kRing / 64 - 1);
+        bits = occupied_[w];
+      }
+      const std::uint32_t next = w * 64u + static_cast<std::uint32_t>(__builtin_ctzll(bits));
+      current_bucket_ += (next - r) & (kRing - 1);
+      r = next;
+    }
+    Link* const links = links_.get();
+    std::uint32_t* best_ref = &ring[r];
+    std::uint32_t best_key = links[*best_ref].key;
+    for (std::uint32_t* ref = &links[*best_ref].next; *ref != kNil; ref = &links[*ref].next) {
+      if (links[*ref].key < best_key) {
+        best_key = links[*ref].key;
+        best_ref = ref;
+      }
+    }
+    const std::uint32_t slot = *best_ref;
+    out = Entry{best_key, links[slot].node};
+    *best_ref = links[slot].next;
+    if (ring[r] == kNil) occupied_[r >> 6] &= ~(std::uint64_t{1} << (r & 63u));
+    links[slot].next = free_head_;
+    free_head_ = slot;
+    --open_size_;
+    return true;
+  }
+
   /// Flood fill from the goal through cells the search has not seen, at most `limit` cells, under
   /// the same move rules (which are symmetric, so this is the goal's connected region). Returns true
   /// when the region closes without touching a cell the search has seen: the goal is unreachable
@@ -655,7 +779,7 @@ class AStarGrid {
     return true;
   }
 
-  template <AStarHeuristic H, bool kCornerCutting, bool kRadix>
+  template <AStarHeuristic H, bool kCornerCutting, Queue kQueue>
   SearchOutcome run(const Eigen::Vector2i& start, const Eigen::Vector2i& goal, double hscale, bool goal_lethal,
                     std::int64_t stop_d2) {
     if (generation_ >= kMaxGeneration) {
@@ -679,6 +803,7 @@ class AStarGrid {
 
     Node* const nodes = nodes_.get();
     const float* const factor = factor_.get();
+    const double inv_pitch = 1.0 / static_cast<double>(pitch_);
     const int gx = goal.x();
     const int gy = goal.y();
     const std::uint32_t start_index = index_of(start.x(), start.y());
@@ -690,16 +815,20 @@ class AStarGrid {
       return outcome;
     }
     const std::size_t budget = params_.max_expansions;
-    if constexpr (kRadix) {
+    if constexpr (kQueue == Queue::Radix) {
       queue_clear();
-    } else {
+    } else if constexpr (kQueue == Queue::Binary) {
       binary_clear();
+    } else {
+      bucket_clear();
     }
     auto push = [this](float f, std::uint32_t node) {
-      if constexpr (kRadix) {
+      if constexpr (kQueue == Queue::Radix) {
         queue_push(key_of(f), node);
-      } else {
+      } else if constexpr (kQueue == Queue::Binary) {
         binary_push(key_of(f), node);
+      } else {
+        bucket_push(key_of(f), node);
       }
     };
     bool stop_enabled = goal_lethal;
@@ -714,10 +843,12 @@ class AStarGrid {
 
     for (;;) {
       Entry e;
-      if constexpr (kRadix) {
+      if constexpr (kQueue == Queue::Radix) {
         if (!queue_pop(e)) break;
-      } else {
+      } else if constexpr (kQueue == Queue::Binary) {
         if (!binary_pop(e)) break;
+      } else {
+        if (!bucket_pop(e)) break;
       }
       const std::uint32_t u = e.node;
       Node& nu = nodes[u];
@@ -733,7 +864,11 @@ class AStarGrid {
         best = u;
         break;
       }
-      const std::int32_t uy = static_cast<std::int32_t>(u / pitch_);
+      // u / pitch without the integer division's latency on the pop-to-push dependency chain:
+      // the double quotient is within one of the exact one, corrected below.
+      std::int32_t uy = static_cast<std::int32_t>(static_cast<double>(u) * inv_pitch);
+      uy -= static_cast<std::int32_t>(uy * pitch > static_cast<std::int32_t>(u));
+      uy += static_cast<std::int32_t>((uy + 1) * pitch <= static_cast<std::int32_t>(u));
       const std::int32_t ux = static_cast<std::int32_t>(u) - uy * pitch;
       const std::int32_t x = ux - 1;
       const std::int32_t y = uy - 1;
@@ -882,6 +1017,15 @@ class AStarGrid {
   std::uint32_t current_key_ = 0;
   bool uniform_costs_ = false;
   std::uint32_t last_key_ = 0;
+  float max_factor_ = 0.0f;
+  double bucket_inv_width_ = 1.0;
+  std::unique_ptr<Link[]> links_;
+  std::unique_ptr<std::uint32_t[]> ring_;
+  std::uint64_t occupied_[kRing / 64] = {};
+  std::uint32_t free_head_ = kNil;
+  std::uint32_t pool_used_ = 0;
+  std::size_t open_size_ = 0;
+  std::uint64_t current_bucket_ = kNoBucket;
 };
 
 }  // namespace offroad
