@@ -386,7 +386,7 @@ class AStarGrid {
     // Factors are positive, so their bits order as int32 (inf, +NaN above 0x7f800000, -NaN
     // negative): an integer max over the finite ones vectorizes where a float max cannot.
     std::int32_t max_bits = 0;
-    {
+    if (!uniform_costs_) {  // the radix heap (uniform costs) does not need it
       const float* const f = factor_.get();
       for (std::size_t i = 0; i < cells; ++i) {
         std::int32_t bits;
