@@ -469,8 +469,8 @@ class AStarGrid {
         geometry.resolution_m * (params_.distance_weight + params_.cost_weight * params_.min_cell_cost);
     const bool cut = params_.corner_cutting == CornerCutting::Allowed;
     // Uniform costs (occupancy grids, MovingAI) make f a sum of 1 and sqrt(2) steps with many exact
-    // ties: the radix heap wins there (1.5 vs 2.8 ms on Berlin_0_512); graded maps use the binary heap.
-    // Graded maps use the bucket queue when the key spread bound is usable (finite, not huge).
+    // ties: the radix heap wins there (1.5 vs 2.8 ms on Berlin_0_512). Graded maps use the bucket
+    // queue when the key spread bound is usable (finite, not huge), else the binary heap.
     const double spread = 4.0 * kSqrt2 * static_cast<double>(max_factor_) * 1.0625 + 1e-30;
     Queue queue = uniform_costs_ ? Queue::Radix : Queue::Binary;
     // Float keys round by up to an ulp of f; any f is below cells * 2 sqrt(2) * max_factor, so
