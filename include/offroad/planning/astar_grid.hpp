@@ -252,6 +252,7 @@ class AStarGrid {
     flood_.reset(new std::uint32_t[static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 1]);
     stack_.reset(new Entry[queue_capacity]);
     links_.reset(new Link[queue_capacity]);
+    live_.reset(new std::uint32_t[cells]);
     ring_.reset(new std::uint32_t[kRing]);
     generation_ = 0;
   }
@@ -665,7 +666,10 @@ class AStarGrid {
     std::uint32_t key;
     std::uint32_t node;
     std::uint32_t next;
+    /// Previous link, or kHead | ring index for the first link of a bucket.
+    std::uint32_t prev;
   };
+  static constexpr std::uint32_t kHead = 1u << 31;
   static constexpr std::uint32_t kRing = 1u << 16;
   static constexpr std::uint32_t kNil = std::numeric_limits<std::uint32_t>::max();
   static constexpr std::uint64_t kNoBucket = std::numeric_limits<std::uint64_t>::max();
@@ -698,12 +702,31 @@ class AStarGrid {
     } else {
       slot = pool_used_++;
     }
-    std::uint32_t& head = ring_[static_cast<std::uint32_t>(a) & (kRing - 1)];
-    links_[slot] = Link{key, node, head};
-    head = slot;
     const std::uint32_t r = static_cast<std::uint32_t>(a) & (kRing - 1);
+    std::uint32_t& head = ring_[r];
+    links_[slot] = Link{key, node, head, kHead | r};
+    if (head != kNil) links_[head].prev = slot;
+    head = slot;
     occupied_[r >> 6] |= std::uint64_t{1} << (r & 63u);
+    live_[node] = slot;
     ++open_size_;
+  }
+  /// Removes the entry in `slot` (decrease-key: a cell whose g improved drops its old entry, so the
+  /// queue never holds stale duplicates to pop and skip).
+  void bucket_unlink(std::uint32_t slot) {
+    Link* const links = links_.get();
+    const Link l = links[slot];
+    if (l.prev & kHead) {
+      const std::uint32_t r = l.prev & ~kHead;
+      ring_[r] = l.next;
+      if (l.next == kNil) occupied_[r >> 6] &= ~(std::uint64_t{1} << (r & 63u));
+    } else {
+      links[l.prev].next = l.next;
+    }
+    if (l.next != kNil) links[l.next].prev = l.prev;
+    links[slot].next = free_head_;
+    free_head_ = slot;
+    --open_size_;
   }
   bool bucket_pop(Entry& out) {
     if (open_size_ == 0) return false;
@@ -722,21 +745,16 @@ class AStarGrid {
       r = next;
     }
     Link* const links = links_.get();
-    std::uint32_t* best_ref = &ring[r];
-    std::uint32_t best_key = links[*best_ref].key;
-    for (std::uint32_t* ref = &links[*best_ref].next; *ref != kNil; ref = &links[*ref].next) {
-      if (links[*ref].key < best_key) {
-        best_key = links[*ref].key;
-        best_ref = ref;
+    std::uint32_t best = ring[r];
+    std::uint32_t best_key = links[best].key;
+    for (std::uint32_t i = links[best].next; i != kNil; i = links[i].next) {
+      if (links[i].key < best_key) {
+        best_key = links[i].key;
+        best = i;
       }
     }
-    const std::uint32_t slot = *best_ref;
-    out = Entry{best_key, links[slot].node};
-    *best_ref = links[slot].next;
-    if (ring[r] == kNil) occupied_[r >> 6] &= ~(std::uint64_t{1} << (r & 63u));
-    links[slot].next = free_head_;
-    free_head_ = slot;
-    --open_size_;
+    out = Entry{best_key, links[best].node};
+    bucket_unlink(best);
     return true;
   }
 
@@ -909,7 +927,10 @@ class AStarGrid {
         }
         Node& nv = nodes[v];
         const double g_new = gu + step[k] * (fu + static_cast<double>(fv));
-        if ((nv.tag >> 4) == gen && ((nv.tag & kClosed) || !(g_new < nv.g))) continue;
+        if ((nv.tag >> 4) == gen) {
+          if ((nv.tag & kClosed) || !(g_new < nv.g)) continue;
+          if constexpr (kQueue == Queue::Bucket) bucket_unlink(live_[v]);
+        }
         nv.g = g_new;
         nv.tag = gen_tag | static_cast<std::uint32_t>(k);
         // f is summed in double and rounded once, so cells whose exact f ties (common with the
@@ -1020,6 +1041,8 @@ class AStarGrid {
   float max_factor_ = 0.0f;
   double bucket_inv_width_ = 1.0;
   std::unique_ptr<Link[]> links_;
+  /// Pool slot of each open cell's entry (bucket queue only; valid while the cell is open).
+  std::unique_ptr<std::uint32_t[]> live_;
   std::unique_ptr<std::uint32_t[]> ring_;
   std::uint64_t occupied_[kRing / 64] = {};
   std::uint32_t free_head_ = kNil;
