@@ -659,8 +659,8 @@ class AStarGrid {
   // consistent heuristic and symmetric edge costs every open key lies within twice the largest edge
   // cost of the smallest one (f(v) <= f(u) + 2 c(u, v) for a successor v of the expanded u), and
   // the width is chosen so that spread covers at most half the ring: keys never wrap onto the
-  // current bucket. A bucket holds a handful of entries in a singly linked list (newest first) in a
-  // preallocated pool with a free list; a pop takes the smallest key of the current bucket, the
+  // current bucket. A bucket holds a handful of entries in a doubly linked list (newest first, unlinked on
+  // decrease-key) in a preallocated pool with a free list; a pop takes the smallest key of the current bucket, the
   // newest among equal keys (the same tie-breaking towards deeper cells as the LIFO stack).
   struct Link {
     std::uint32_t key;
