@@ -30,3 +30,7 @@ if(OFFROAD_BUILD_TESTS)
   target_compile_definitions(offroad_test_tools PRIVATE "OFFROAD_SCAN2MAP_EXE=\"$<TARGET_FILE:offroad_scan2map>\"")
   add_dependencies(offroad_test_tools offroad_scan2map)
 endif()
+
+# offroad_demo: the whole pipeline in closed loop on a simulated Warthog (figure + summary line).
+add_executable(offroad_demo demo.cpp)
+target_link_libraries(offroad_demo PRIVATE offroad_examples_common offroad_warnings)

@@ -1,0 +1,310 @@
+// offroad_demo: the whole paper in closed loop on a simulated Warthog.
+//
+//   offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0]
+//                [--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]
+//
+// Drives until arrival, the first collision or the time limit; writes DIR/<scenario>.png in the
+// paper's figure style and prints one summary line last. Exit status 0 when it arrived without a
+// collision, 1 otherwise, 2 for bad arguments.
+#include <Eigen/Core>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/closed_loop.hpp"
+#include "common/png_writer.hpp"
+#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/sim/scenario.hpp"
+
+namespace {
+
+using offroad::examples::Image;
+using offroad::examples::Rgb;
+using offroad::examples::WorldCanvas;
+
+struct Args {
+  std::string scenario = "cones";
+  std::uint64_t seed = 1;
+  double speed_mps = 3.0;
+  std::string controller = "sampler";
+  std::string out_dir = "out";
+  double time_limit_s = 0.0;  // 0: from the route length
+};
+
+int usage(const char* problem) {
+  std::fprintf(stderr,
+               "offroad_demo: %s\nusage: offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0] "
+               "[--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]\n",
+               problem);
+  return 2;
+}
+
+bool parse(int argc, char** argv, Args& a, std::string& problem) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") {
+      problem = "help";
+      return false;
+    }
+    if (i + 1 >= argc) {
+      problem = "missing value after " + k;
+      return false;
+    }
+    const std::string v = argv[++i];
+    try {
+      if (k == "--scenario") {
+        a.scenario = v;
+      } else if (k == "--seed") {
+        a.seed = std::stoull(v);
+      } else if (k == "--speed") {
+        a.speed_mps = std::stod(v);
+      } else if (k == "--controller") {
+        a.controller = v;
+      } else if (k == "--out") {
+        a.out_dir = v;
+      } else if (k == "--time-limit") {
+        a.time_limit_s = std::stod(v);
+      } else {
+        problem = "unknown option " + k;
+        return false;
+      }
+    } catch (const std::exception&) {
+      problem = "bad value '" + v + "' for " + k;
+      return false;
+    }
+  }
+  if (a.controller != "sampler" && a.controller != "pure_pursuit") {
+    problem = "--controller must be sampler or pure_pursuit";
+    return false;
+  }
+  if (!(a.speed_mps > 0.0 && a.speed_mps <= offroad::hardware::kWarthog.max_speed_mps)) {
+    problem = "--speed must be in (0, 4.5] m/s";
+    return false;
+  }
+  return true;
+}
+
+// ---- the figure ---------------------------------------------------------------------------------
+constexpr double kFigureResolution = 0.1;  // m per pixel
+
+struct Figure {
+  offroad::GridGeometry geometry;
+  offroad::GridArray<float> cost;  // last cost seen near the vehicle; NaN = never seen
+  std::vector<std::vector<Eigen::Vector2d>> chosen;
+  std::vector<std::vector<Eigen::Vector2d>> candidates;
+  std::vector<Eigen::Vector2d> candidate_origins;
+  double next_paint_s = 0.0;
+  double next_chosen_s = 0.0;
+  int candidate_moments = 0;
+};
+
+Figure make_figure(const offroad::sim::Scenario& s) {
+  Eigen::Vector2d lo(s.start.x, s.start.y), hi = lo;
+  for (const auto& p : s.route) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  lo = lo.cwiseMin(s.goal_m) - Eigen::Vector2d(6.0, 9.0);
+  hi = hi.cwiseMax(s.goal_m) + Eigen::Vector2d(6.0, 9.0);
+  Figure f;
+  f.geometry.resolution_m = kFigureResolution;
+  f.geometry.origin_gx = static_cast<std::int64_t>(std::floor(lo.x() / kFigureResolution));
+  f.geometry.origin_gy = static_cast<std::int64_t>(std::floor(lo.y() / kFigureResolution));
+  f.geometry.width = static_cast<int>(std::ceil((hi.x() - lo.x()) / kFigureResolution));
+  f.geometry.height = static_cast<int>(std::ceil((hi.y() - lo.y()) / kFigureResolution));
+  f.cost =
+      offroad::GridArray<float>::Constant(f.geometry.height, f.geometry.width, std::numeric_limits<float>::quiet_NaN());
+  return f;
+}
+
+// Copies the mapper's cost around the vehicle into the figure (cells it has evidence for).
+template <typename Mapper>
+void paint_cost(Figure& f, const Mapper& mapper, const Eigen::Vector2d& at, double radius_m) {
+  const offroad::CostView costs = mapper.cost_view();
+  const offroad::GridGeometry& g = costs.geometry();
+  const auto& certainty = mapper.certainty_filled();
+  for (int iy = 0; iy < f.geometry.height; ++iy) {
+    for (int ix = 0; ix < f.geometry.width; ++ix) {
+      const Eigen::Vector2d w = f.geometry.cell_center(ix, iy);
+      if ((w - at).squaredNorm() > radius_m * radius_m) continue;
+      const Eigen::Vector2i c = g.cell_of(w.x(), w.y());
+      if (!g.contains(c.x(), c.y())) continue;
+      const float cost = costs(c.x(), c.y());
+      if (offroad::is_lethal(cost) || certainty(c.y(), c.x()) > 0.0f) f.cost(iy, ix) = cost;
+    }
+  }
+}
+
+Rgb cost_colour(float c) {
+  if (std::isnan(c)) return {200, 200, 200};       // never seen
+  if (offroad::is_lethal(c)) return {90, 20, 20};  // lethal (obstacle + footprint)
+  const float t = std::clamp(c / 8.0f, 0.0f, 1.0f);
+  const auto v = static_cast<std::uint8_t>(250.0f - 150.0f * t);
+  return {v, v, static_cast<std::uint8_t>(std::min(255.0f, v + 5.0f))};
+}
+
+void outline(WorldCanvas& canvas, double x, double y, double rx, double ry, Rgb colour) {
+  constexpr int kSides = 28;
+  std::vector<Eigen::Vector2d> ring;
+  for (int i = 0; i <= kSides; ++i) {
+    const double a = 2.0 * offroad::kPi<double> * i / kSides;
+    ring.emplace_back(x + rx * std::cos(a), y + ry * std::sin(a));
+  }
+  canvas.polyline(ring, colour);
+}
+
+void thick_polyline(WorldCanvas& canvas, const std::vector<Eigen::Vector2d>& pts, Rgb colour, double half_m) {
+  for (const Eigen::Vector2d& off : {Eigen::Vector2d(0, 0), Eigen::Vector2d(half_m, 0), Eigen::Vector2d(-half_m, 0),
+                                     Eigen::Vector2d(0, half_m), Eigen::Vector2d(0, -half_m)}) {
+    std::vector<Eigen::Vector2d> moved;
+    moved.reserve(pts.size());
+    for (const auto& p : pts) moved.push_back(p + off);
+    canvas.polyline(moved, colour);
+  }
+}
+
+void write_figure(const Figure& f, const offroad::sim::Scenario& s, const std::vector<Eigen::Vector2d>& initial_plan,
+                  const std::vector<Eigen::Vector2d>& driven, const std::string& path) {
+  const int scale = 2;
+  Image img(f.geometry.width * scale, f.geometry.height * scale);
+  for (int iy = 0; iy < f.geometry.height; ++iy) {
+    for (int ix = 0; ix < f.geometry.width; ++ix) {
+      const Rgb c = cost_colour(f.cost(iy, ix));
+      for (int dy = 0; dy < scale; ++dy) {
+        for (int dx = 0; dx < scale; ++dx) img.set(ix * scale + dx, (f.geometry.height - 1 - iy) * scale + dy, c);
+      }
+    }
+  }
+  WorldCanvas canvas(img, f.geometry, scale);
+  for (const auto& o : s.world.obstacles()) {  // the true obstacles' outlines
+    if (!o.collides) continue;
+    const double rx = o.shape == offroad::sim::ObstacleShape::kFrustum ? o.radius_bottom_m : o.semi_axes_m.x();
+    const double ry = o.shape == offroad::sim::ObstacleShape::kFrustum ? o.radius_bottom_m : o.semi_axes_m.y();
+    outline(canvas, o.position_m.x(), o.position_m.y(), rx, ry, {0, 0, 0});
+  }
+  for (const auto& c : f.candidates) canvas.polyline(c, {255, 170, 0});  // candidates at a few moments
+  for (const auto& c : f.chosen) canvas.polyline(c, {0, 170, 0});        // chosen trajectories
+  thick_polyline(canvas, initial_plan, {30, 80, 230}, 0.05);             // initial A* plan
+  thick_polyline(canvas, driven, {220, 0, 0}, 0.08);                     // driven path (truth)
+  canvas.filled_circle(s.start.x, s.start.y, 0.5, {30, 80, 230});
+  canvas.filled_circle(s.goal_m.x(), s.goal_m.y(), 0.7, {220, 0, 220});
+  offroad::examples::write_png(path, img);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  std::string problem;
+  if (!parse(argc, argv, args, problem)) return usage(problem.c_str());
+  try {
+    offroad::sim::ScenarioParams sp;
+    sp.seed = args.seed;
+    const offroad::sim::Scenario scenario = offroad::sim::make_scenario(args.scenario, sp);
+
+    offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
+    params.pipeline.controller = args.controller == "pure_pursuit" ? offroad::PipelineController::kPurePursuit
+                                                                   : offroad::PipelineController::kSampler;
+    offroad::WarthogVlp32cPipeline pipeline(params);
+
+    offroad::examples::ClosedLoopOptions options;
+    options.vehicle.seed = args.seed;
+    options.lidar.seed = args.seed + 1000;
+    double route_m = 0.0;
+    for (std::size_t i = 1; i < scenario.route.size(); ++i)
+      route_m += (scenario.route[i] - scenario.route[i - 1]).norm();
+    options.time_limit_s = args.time_limit_s > 0.0 ? args.time_limit_s : 2.0 * route_m / args.speed_mps + 20.0;
+
+    Figure fig = make_figure(scenario);
+    const double moments[] = {0.15, 0.4, 0.65, 0.9};  // fractions of the route at which candidates are drawn
+    const bool trace = std::getenv("OFFROAD_DEMO_TRACE") != nullptr;
+    double next_trace_s = 0.0;
+    auto observe = [&](const offroad::WarthogVlp32cPipeline& p, const offroad::sim::VehicleSimulator& car,
+                       const offroad::PipelineCommand& cmd, double t) {
+      const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
+      if (trace && t >= next_trace_s) {  // one line per second on stderr
+        next_trace_s = t + 1.0;
+        const auto& path = p.path();
+        const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
+        std::fprintf(stderr,
+                     "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) status=%s v=%.2f w=%.2f astar=%s "
+                     "path_end=(%.1f,%.1f) clear=%.2f",
+                     t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.pose().x, p.pose().y,
+                     p.pose().yaw, offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
+                     offroad::to_string(path.status), end.x(), end.y(), car.clearance_m());
+        if (p.has_sampler_result()) {
+          const auto& r = p.sampler_result();
+          std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
+                       r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
+                       r.best.cost.heading, r.best.cost.curvature, r.lethal);
+        }
+        std::fprintf(stderr, "\n");
+      }
+      if (t >= fig.next_paint_s && p.has_path()) {
+        paint_cost(fig, p.mapper(), at, 12.0);
+        fig.next_paint_s = t + 0.5;
+      }
+      if (cmd.sampled && p.reference_valid() && t >= fig.next_chosen_s) {
+        std::vector<Eigen::Vector2d> line;
+        for (const auto& q : p.reference()) line.emplace_back(q.x, q.y);
+        fig.chosen.push_back(line);
+        fig.next_chosen_s = t + 1.0;
+      }
+      const double progress =
+          (at - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm() /
+          std::max(1.0, (scenario.goal_m - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm());
+      if (cmd.sampled && p.has_sampler_result() && fig.candidate_moments < 4 &&
+          progress >= moments[fig.candidate_moments]) {
+        ++fig.candidate_moments;
+        const auto& r = p.sampler_result();
+        for (const auto& c : r.candidates) {
+          if (c.index < 0) continue;
+          std::vector<Eigen::Vector2d> line;
+          const double horizon = p.sampler().params().horizon_s;
+          for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
+            const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
+            line.emplace_back(q.x, q.y);
+          }
+          fig.candidates.push_back(line);
+        }
+      }
+    };
+    const offroad::examples::ClosedLoopResult r =
+        offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
+    paint_cost(fig, pipeline.mapper(),
+               r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
+
+    std::filesystem::create_directories(args.out_dir);
+    const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
+    write_figure(fig, scenario, pipeline.first_path(), r.driven, png);
+
+    const auto& c = pipeline.counters();
+    std::fprintf(
+        stderr,
+        "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu) samples=%llu (slowed %llu, "
+        "infeasible %llu) tracker_fallbacks=%llu stopped_cycles=%ld max_pose_error_m=%.2f final_goal_distance_m=%.2f\n",
+        png.c_str(), static_cast<unsigned long long>(c.plans), static_cast<unsigned long long>(c.replans_on_demand),
+        static_cast<unsigned long long>(c.plans_budget_exhausted), static_cast<unsigned long long>(c.samples),
+        static_cast<unsigned long long>(c.samples_slowed), static_cast<unsigned long long>(c.samples_infeasible),
+        static_cast<unsigned long long>(c.tracker_fallbacks), r.stopped_cycles, r.max_position_error_m,
+        r.final_goal_distance_m);
+    const double cycle_max = r.cycle_ms.empty() ? 0.0 : *std::max_element(r.cycle_ms.begin(), r.cycle_ms.end());
+    using offroad::examples::percentile;
+    std::printf(
+        "scenario=%s controller=%s reached_goal=%d collisions=%d min_clearance_m=%.3f time_s=%.2f path_m=%.2f "
+        "cycles=%ld "
+        "map_ms_p50=%.3f plan_ms_p50=%.3f sample_ms_p50=%.3f control_ms_p50=%.3f cycle_ms_max=%.3f\n",
+        args.scenario.c_str(), args.controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s,
+        r.path_m, r.cycles, percentile(r.map_ms, 0.5), percentile(r.plan_ms, 0.5), percentile(r.sample_ms, 0.5),
+        percentile(r.control_ms, 0.5), cycle_max);
+    return r.arrived && r.collisions == 0 ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "offroad_demo: %s\n", e.what());
+    return 2;
+  }
+}
