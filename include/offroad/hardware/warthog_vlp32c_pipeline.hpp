@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/costmap/slope_limited_cost.hpp"
 #include "offroad/hardware/warthog_vlp32c.hpp"
 #include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad/pipeline/pipeline.hpp"
@@ -19,14 +20,29 @@ namespace offroad {
 
 /// Both halves' settings: the mapping half (TerrainMapper) and the planning/control half.
 struct WarthogVlp32cPipelineParams {
+  /// The mapping half; `mapper.cost` are the base terms of the SlopeLimitedCost below.
   TerrainMapperParams mapper;
+  /// Slope above which a cell is lethal (m/m), and whether obstacle flags are lethal.
+  float lethal_slope = 1.0f;
+  bool lethal_obstacles = true;
   PipelineParams pipeline;
 
+  SlopeLimitedCostParams cost_params() const {
+    SlopeLimitedCostParams c;
+    c.base = mapper.cost;
+    c.lethal_slope = lethal_slope;
+    c.lethal_obstacles = lethal_obstacles;
+    return c;
+  }
   void validate() const {
     mapper.validate();
+    cost_params().validate();
     pipeline.validate();
   }
 };
+
+/// The Warthog's mapper: TerrainMapper with DefaultCost terms plus lethal slope and obstacles.
+using WarthogTerrainMapper = TerrainMapper<SlopeLimitedCost>;
 
 /// base_footprint -> sensor transform of a mount (R = Rz Ry Rx, design.md §4).
 inline Eigen::Isometry3d base_from_sensor(const hardware::SensorMount& mount) {
@@ -107,10 +123,11 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
 }
 
 /// The paper's Warthog + VLP-32C loop (see Pipeline for the calls).
-class WarthogVlp32cPipeline : public Pipeline<TerrainMapper<>> {
+class WarthogVlp32cPipeline : public Pipeline<WarthogTerrainMapper> {
  public:
   explicit WarthogVlp32cPipeline(const WarthogVlp32cPipelineParams& params = warthog_vlp32c_pipeline_params())
-      : Pipeline<TerrainMapper<>>(checked(params).pipeline, std::in_place, params.mapper) {}
+      : Pipeline<WarthogTerrainMapper>(checked(params).pipeline, std::in_place, params.mapper,
+                                       SlopeLimitedCost(params.cost_params())) {}
 
  private:
   static const WarthogVlp32cPipelineParams& checked(const WarthogVlp32cPipelineParams& p) {

@@ -1,0 +1,261 @@
+// Pipeline<Mapper> on a hand-made cost map: rate scheduling, on-demand re-planning, goal
+// projection, arrival, and the safe stop when no trajectory is feasible.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <vector>
+
+#include "offroad/core/error.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/grid_view.hpp"
+#include "offroad/pipeline/pipeline.hpp"
+
+namespace {
+
+using offroad::GridArray;
+using offroad::GridGeometry;
+using offroad::Pipeline;
+using offroad::PipelineParams;
+using offroad::PipelineStatus;
+
+/// A mapper whose cost map the test writes by hand: 200 x 200 cells of 0.2 m centred on (0, 0).
+struct FakeMapper {
+  GridGeometry geometry = GridGeometry::centred_on(0.0, 0.0, 200, 0.2);
+  GridArray<float> cost = GridArray<float>::Constant(200, 200, 0.1f);
+  int updates = 0;
+  Eigen::Isometry3f last_pose = Eigen::Isometry3f::Identity();
+
+  template <typename Points>
+  void update(const Points& /*points*/, const Eigen::Isometry3f& sensor_to_world) {
+    ++updates;
+    last_pose = sensor_to_world;
+  }
+  offroad::CostView cost_view() const { return offroad::CostView(cost.data(), cost.cols(), geometry); }
+  void clear() { updates = 0; }
+  void set_world(double x, double y, float c) {
+    const Eigen::Vector2i i = geometry.cell_of(x, y);
+    cost(i.y(), i.x()) = c;
+  }
+};
+
+using TestPipeline = Pipeline<FakeMapper>;
+const std::vector<Eigen::Vector3f> kNoPoints;
+
+void start_at(TestPipeline& p, double x, double y, double yaw) {
+  offroad::PlanarModel::State x0;
+  x0 << x, y, yaw, 0.0, 0.0;
+  p.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
+}
+
+TEST(Pipeline, WaitsForGoalAndMapWithZeroCommand) {
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kNoGoal);
+  EXPECT_EQ(cmd.speed_mps, 0.0);
+  p.set_goal({10.0, 0.0});
+  cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kWaitingForMap);
+  EXPECT_EQ(cmd.speed_mps, 0.0);
+  EXPECT_EQ(cmd.yaw_rate_radps, 0.0);
+}
+
+TEST(Pipeline, ScansBeforeTheFilterIsInitialisedAreSkipped) {
+  TestPipeline p;
+  EXPECT_FALSE(p.add_scan(0.0, kNoPoints));
+  EXPECT_EQ(p.counters().scans_skipped, 1u);
+  EXPECT_EQ(p.mapper().updates, 0);
+}
+
+TEST(Pipeline, RunsEachStageAtItsRate) {
+  PipelineParams params;  // 10 / 5 / 30 / 30 Hz
+  TestPipeline p(params);
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({15.0, 0.0});
+  // Scans offered at 20 Hz (half must be skipped), step() at 30 Hz, for 3 s.
+  int plans = 0, samples = 0, steps = 0;
+  for (int k = 0; k < 90; ++k) {
+    const double t = k / 30.0;
+    if (k % 3 == 0) p.add_scan(t, kNoPoints);
+    if (k % 3 == 1 || k % 3 == 2) p.add_scan(t, kNoPoints);  // the extra 20 Hz scans (too soon)
+    const auto cmd = p.step(t);
+    ++steps;
+    plans += cmd.planned ? 1 : 0;
+    samples += cmd.sampled ? 1 : 0;
+    EXPECT_EQ(cmd.status, PipelineStatus::kDriving) << "t=" << t;
+  }
+  EXPECT_EQ(p.counters().scans_mapped, 30u);  // 10 Hz over 3 s
+  EXPECT_EQ(p.mapper().updates, 30);
+  EXPECT_EQ(plans, 15);    // 5 Hz over 3 s
+  EXPECT_EQ(samples, 90);  // 30 Hz: every step
+  EXPECT_EQ(p.counters().controls, 90u);
+  EXPECT_EQ(p.counters().replans_on_demand, 0u);
+}
+
+TEST(Pipeline, SlowerSamplerRateSkipsSteps) {
+  PipelineParams params;
+  params.sampler_rate_hz = 10.0;
+  params.control_rate_hz = 30.0;
+  TestPipeline p(params);
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({15.0, 0.0});
+  p.add_scan(0.0, kNoPoints);
+  int samples = 0;
+  for (int k = 0; k < 60; ++k) samples += p.step(k / 30.0).sampled ? 1 : 0;
+  EXPECT_EQ(samples, 20);
+  // Between samples the tracker keeps following the same reference (it started at a sample time).
+  EXPECT_NEAR(std::fmod(p.reference_start_s() * 10.0, 1.0), 0.0, 1e-6);
+}
+
+TEST(Pipeline, ReplansAtOnceWhenTheMapPutsALethalCellOnThePath) {
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({15.0, 0.0});
+  p.add_scan(0.0, kNoPoints);
+  ASSERT_TRUE(p.step(0.0).planned);
+  ASSERT_TRUE(p.has_path());
+  const auto first = p.path().points;
+  // The straight path runs along y = 0.1 (cell centres). Block it 5 m ahead with a wall.
+  for (double y = -1.0; y <= 1.0; y += 0.2) p.mapper().set_world(5.0, y, offroad::kLethalCost);
+  EXPECT_FALSE(p.step(1.0 / 30.0).planned);  // not due yet, and the map has not been re-read
+  p.add_scan(0.1, kNoPoints);                // the new map invalidates the path
+  const auto cmd = p.step(0.1);
+  EXPECT_TRUE(cmd.planned);
+  EXPECT_EQ(p.counters().replans_on_demand, 1u);
+  // The new path avoids the wall.
+  for (const auto& q : p.path().points) {
+    const Eigen::Vector2i c = p.mapper().geometry.cell_of(q.x(), q.y());
+    EXPECT_FALSE(offroad::is_lethal(p.mapper().cost(c.y(), c.x())));
+  }
+  EXPECT_NE(first.size(), p.path().points.size());
+}
+
+TEST(Pipeline, ProjectsAFarGoalOntoTheMap) {
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  const Eigen::Vector2d goal(1000.0, 1000.0);  // far outside the 40 m map
+  p.set_goal(goal);
+  p.add_scan(0.0, kNoPoints);
+  const auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
+  ASSERT_TRUE(p.has_path());
+  EXPECT_TRUE(p.path().goal_projected);
+  EXPECT_EQ(p.path().status, offroad::AStarStatus::Reached);
+  // The path ends at the map's corner cell towards the goal (the clamp of the goal into the map).
+  const GridGeometry& g = p.mapper().geometry;
+  EXPECT_EQ(p.path().end_cell, Eigen::Vector2i(g.width - 1, g.height - 1));
+  // And the vehicle turns towards it (left, the goal is at +45 degrees).
+  EXPECT_GT(cmd.yaw_rate_radps, 0.0);
+}
+
+TEST(Pipeline, ArrivesWithinTheTolerance) {
+  PipelineParams params;
+  params.goal_tolerance_m = 1.5;
+  TestPipeline p(params);
+  start_at(p, 2.0, 3.0, 0.0);
+  p.set_goal({3.0, 4.0});  // 1.41 m away
+  p.add_scan(0.0, kNoPoints);
+  const auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kArrived);
+  EXPECT_EQ(cmd.speed_mps, 0.0);
+  EXPECT_EQ(cmd.yaw_rate_radps, 0.0);
+  p.set_goal({3.6, 4.0});  // 1.89 m: not yet
+  EXPECT_EQ(p.step(0.1).status, PipelineStatus::kDriving);
+}
+
+TEST(Pipeline, StopsWhenEveryTrajectoryIsLethal) {
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({15.0, 0.0});
+  // Lethal everywhere but a 1.2 m disc around the vehicle: A* finds only a path to the closest
+  // free cell, and every trajectory (even slowed down) leaves the disc.
+  FakeMapper& m = p.mapper();
+  for (int iy = 0; iy < m.geometry.height; ++iy) {
+    for (int ix = 0; ix < m.geometry.width; ++ix) {
+      if (m.geometry.cell_center(ix, iy).norm() > 1.2) m.cost(iy, ix) = offroad::kLethalCost;
+    }
+  }
+  p.add_scan(0.0, kNoPoints);
+  const auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kStopped);
+  EXPECT_EQ(cmd.speed_mps, 0.0);
+  EXPECT_EQ(cmd.yaw_rate_radps, 0.0);
+  EXPECT_FALSE(p.reference_valid());
+  EXPECT_EQ(p.counters().samples_infeasible, 1u);
+  // Nothing lethal and the vehicle drives again.
+  m.cost.setConstant(0.1f);
+  p.add_scan(0.1, kNoPoints);
+  EXPECT_EQ(p.step(0.1).status, PipelineStatus::kDriving);
+}
+
+TEST(Pipeline, SlowsDownWhenOnlyShortTrajectoriesAreFree) {
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({4.0, 0.0});
+  FakeMapper& m = p.mapper();
+  // A wall 6 m ahead, wide: at 3 m/s every 9 m trajectory hits it, shorter ones do not.
+  for (int iy = 0; iy < m.geometry.height; ++iy) {
+    for (int ix = 0; ix < m.geometry.width; ++ix) {
+      if (std::abs(m.geometry.cell_center(ix, iy).x() - 6.0) < 0.3 || m.geometry.cell_center(ix, iy).norm() > 7.0) {
+        m.cost(iy, ix) = offroad::kLethalCost;
+      }
+    }
+  }
+  PipelineParams params;
+  params.slow_at_goal = false;  // isolate the slow-down rule
+  TestPipeline q(params, m);
+  start_at(q, 0.0, 0.0, 0.0);
+  q.set_goal({4.0, 0.0});
+  q.add_scan(0.0, kNoPoints);
+  const auto cmd = q.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
+  EXPECT_LT(q.sampler().speed_mps(), 2.0);
+  EXPECT_EQ(q.counters().samples_slowed, 1u);
+}
+
+TEST(Pipeline, PurePursuitFollowsThePath) {
+  PipelineParams params;
+  params.controller = offroad::PipelineController::kPurePursuit;
+  TestPipeline p(params);
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({0.0, 15.0});  // to the left
+  p.add_scan(0.0, kNoPoints);
+  const auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
+  EXPECT_DOUBLE_EQ(cmd.speed_mps, params.speed_mps);
+  EXPECT_DOUBLE_EQ(cmd.yaw_rate_radps, params.sampler.max_omega_rps);  // clamped hard left
+  EXPECT_FALSE(cmd.sampled);
+}
+
+TEST(Pipeline, PlacesTheScanWithTheEstimatedPoseAndTheMount) {
+  PipelineParams params;
+  params.base_from_sensor.translation() = Eigen::Vector3d(0.3, 0.0, 1.08);
+  TestPipeline p(params);
+  start_at(p, 5.0, -2.0, 0.5 * offroad::kPi<double>);
+  p.add_scan(0.0, kNoPoints, 0.25);
+  const Eigen::Vector3f t = p.mapper().last_pose.translation();
+  EXPECT_NEAR(t.x(), 5.0f, 1e-5f);  // 0.3 m forward = +y when facing +y
+  EXPECT_NEAR(t.y(), -1.7f, 1e-5f);
+  EXPECT_NEAR(t.z(), 1.33f, 1e-5f);
+}
+
+TEST(Pipeline, ValidateNamesTheField) {
+  PipelineParams params;
+  params.astar_rate_hz = 0.0;
+  try {
+    TestPipeline p(params);
+    FAIL() << "no throw";
+  } catch (const offroad::InvalidParameter& e) {
+    EXPECT_NE(std::string(e.what()).find("astar_rate_hz"), std::string::npos);
+  }
+  params = PipelineParams();
+  params.speed_mps = 9.0;
+  EXPECT_THROW(TestPipeline{params}, offroad::InvalidParameter);
+  params = PipelineParams();
+  params.goal_tolerance_m = -1.0;
+  EXPECT_THROW(TestPipeline{params}, offroad::InvalidParameter);
+}
+
+}  // namespace
