@@ -129,7 +129,13 @@ TEST(Pipeline, ReplansAtOnceWhenTheMapPutsALethalCellOnThePath) {
     const Eigen::Vector2i c = p.mapper().geometry.cell_of(q.x(), q.y());
     EXPECT_FALSE(offroad::is_lethal(p.mapper().cost(c.y(), c.x())));
   }
-  EXPECT_NE(first.size(), p.path().points.size());
+  // ... while the first one crossed it (so the re-plan was needed).
+  bool crossed = false;
+  for (const auto& q : first) {
+    const Eigen::Vector2i c = p.mapper().geometry.cell_of(q.x(), q.y());
+    crossed = crossed || offroad::is_lethal(p.mapper().cost(c.y(), c.x()));
+  }
+  EXPECT_TRUE(crossed);
 }
 
 TEST(Pipeline, ProjectsAFarGoalOntoTheMap) {
@@ -191,28 +197,28 @@ TEST(Pipeline, StopsWhenEveryTrajectoryIsLethal) {
 }
 
 TEST(Pipeline, SlowsDownWhenOnlyShortTrajectoriesAreFree) {
-  TestPipeline p;
-  start_at(p, 0.0, 0.0, 0.0);
-  p.set_goal({4.0, 0.0});
-  FakeMapper& m = p.mapper();
-  // A wall 6 m ahead, wide: at 3 m/s every 9 m trajectory hits it, shorter ones do not.
+  // A wall 3.5 m ahead inside a lethal ring of radius 4.5 m: at 3 m/s every 9 m trajectory (even
+  // the tightest loop, 3 m radius) hits something; at the sampler's suggested speed they fit.
+  FakeMapper m;
   for (int iy = 0; iy < m.geometry.height; ++iy) {
     for (int ix = 0; ix < m.geometry.width; ++ix) {
-      if (std::abs(m.geometry.cell_center(ix, iy).x() - 6.0) < 0.3 || m.geometry.cell_center(ix, iy).norm() > 7.0) {
-        m.cost(iy, ix) = offroad::kLethalCost;
-      }
+      const Eigen::Vector2d c = m.geometry.cell_center(ix, iy);
+      if (std::abs(c.x() - 3.5) < 0.3 || c.norm() > 4.5) m.cost(iy, ix) = offroad::kLethalCost;
     }
   }
   PipelineParams params;
   params.slow_at_goal = false;  // isolate the slow-down rule
   TestPipeline q(params, m);
   start_at(q, 0.0, 0.0, 0.0);
-  q.set_goal({4.0, 0.0});
+  q.set_goal({2.5, 0.0});
   q.add_scan(0.0, kNoPoints);
   const auto cmd = q.step(0.0);
   EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
-  EXPECT_LT(q.sampler().speed_mps(), 2.0);
+  EXPECT_LT(q.sampler().speed_mps(), 1.5);
+  EXPECT_GT(cmd.speed_mps, 0.0);
   EXPECT_EQ(q.counters().samples_slowed, 1u);
+  ASSERT_TRUE(q.reference_valid());
+  for (const auto& pose : q.reference()) EXPECT_LT(pose.x, 3.2);  // the followed trajectory stops short of the wall
 }
 
 TEST(Pipeline, PurePursuitFollowsThePath) {
@@ -225,7 +231,9 @@ TEST(Pipeline, PurePursuitFollowsThePath) {
   const auto cmd = p.step(0.0);
   EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
   EXPECT_DOUBLE_EQ(cmd.speed_mps, params.speed_mps);
-  EXPECT_DOUBLE_EQ(cmd.yaw_rate_radps, params.sampler.max_omega_rps);  // clamped hard left
+  // Target 13.5 m (T * V_max) up the straight path along x = 0.1: omega = v * 2 y / d^2.
+  const double lookahead = params.sampler.effective_lookahead_m();
+  EXPECT_NEAR(cmd.yaw_rate_radps, params.speed_mps * 2.0 * lookahead / (lookahead * lookahead), 0.01);
   EXPECT_FALSE(cmd.sampled);
 }
 
