@@ -286,13 +286,13 @@ int main(int argc, char** argv) {
     const auto& c = pipeline.counters();
     std::fprintf(
         stderr,
-        "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu) samples=%llu (slowed %llu, "
+        "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu, kept %llu) samples=%llu (slowed %llu, "
         "infeasible %llu) tracker_fallbacks=%llu stopped_cycles=%ld max_pose_error_m=%.2f final_goal_distance_m=%.2f\n",
         png.c_str(), static_cast<unsigned long long>(c.plans), static_cast<unsigned long long>(c.replans_on_demand),
-        static_cast<unsigned long long>(c.plans_budget_exhausted), static_cast<unsigned long long>(c.samples),
-        static_cast<unsigned long long>(c.samples_slowed), static_cast<unsigned long long>(c.samples_infeasible),
-        static_cast<unsigned long long>(c.tracker_fallbacks), r.stopped_cycles, r.max_position_error_m,
-        r.final_goal_distance_m);
+        static_cast<unsigned long long>(c.plans_budget_exhausted), static_cast<unsigned long long>(c.plans_kept),
+        static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.samples_slowed),
+        static_cast<unsigned long long>(c.samples_infeasible), static_cast<unsigned long long>(c.tracker_fallbacks),
+        r.stopped_cycles, r.max_position_error_m, r.final_goal_distance_m);
     const double cycle_max = r.cycle_ms.empty() ? 0.0 : *std::max_element(r.cycle_ms.begin(), r.cycle_ms.end());
     using offroad::examples::percentile;
     std::printf(

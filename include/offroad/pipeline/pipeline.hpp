@@ -89,6 +89,11 @@ struct PipelineParams {
   /// at the goal instead of overshooting it by up to v * T.
   bool slow_at_goal = true;
   double approach_min_speed_mps = 0.6;
+  /// A* hysteresis: a periodic re-plan replaces a still-valid path only when it is cheaper by this
+  /// fraction (the old path's remaining cost re-evaluated on the new map, plus the cheapest cost of
+  /// reaching the new path's end from its end). Stops the plan flipping between two near-equal
+  /// ways round an obstacle at 5 Hz. 0 disables it.
+  double replan_hysteresis = 0.15;
   /// When every trajectory is lethal, the sampler is re-run at its suggested lower speed up to
   /// this many times before the pipeline stops.
   int slow_down_attempts = 2;
@@ -114,6 +119,8 @@ struct PipelineParams {
     require(
         std::isfinite(approach_min_speed_mps) && approach_min_speed_mps > 0.0 && approach_min_speed_mps <= speed_mps,
         "approach_min_speed_mps", "must be in (0, speed_mps]");
+    require(std::isfinite(replan_hysteresis) && replan_hysteresis >= 0.0 && replan_hysteresis < 1.0,
+            "replan_hysteresis", "must be in [0, 1)");
     require(slow_down_attempts >= 0, "slow_down_attempts", "must be >= 0");
     require(controller == PipelineController::kSampler || controller == PipelineController::kPurePursuit, "controller",
             "unknown value");
@@ -149,6 +156,7 @@ struct PipelineCounters {
   std::uint64_t plans = 0;
   std::uint64_t replans_on_demand = 0;  ///< A* runs triggered by a lethal cell on the path
   std::uint64_t plans_budget_exhausted = 0;
+  std::uint64_t plans_kept = 0;  ///< periodic re-plans not taken (replan_hysteresis)
   std::uint64_t samples = 0;
   std::uint64_t samples_slowed = 0;
   std::uint64_t samples_infeasible = 0;
@@ -182,6 +190,7 @@ class Pipeline {
     ref_poses_.reserve(steps);
     ref_controls_.reserve(steps);
     first_path_.reserve(4096);
+    previous_path_.reserve(4096);
   }
 
  public:
@@ -309,7 +318,9 @@ class Pipeline {
   // ---- what the last cycles did (for tools, plots and tests) ---------------------------------------
   /// Pose estimate used by the last step().
   const Pose2d& pose() const { return pose_; }
-  /// The last A* result (its `points` are what the sampler and pure pursuit follow).
+  /// The last A* result. Its `points` are what the sampler and pure pursuit follow; after a re-plan
+  /// that the hysteresis did not take (counters().plans_kept), `points` is the kept old path and the
+  /// other fields describe the search that was not taken.
   const AStarResult& path() const { return astar_result_; }
   bool has_path() const { return has_path_; }
   /// The first A* path after set_goal() (the paper's "initial plan").
@@ -402,18 +413,63 @@ class Pipeline {
   void plan(double t_s) {
     const auto t0 = Clock::now();
     next_plan_t_ = advance(next_plan_t_, t_s, 1.0 / params_.astar_rate_hz);
-    if (replan_on_demand_) ++counters_.replans_on_demand;
+    const bool on_demand = replan_on_demand_;
+    if (on_demand) ++counters_.replans_on_demand;
     replan_requested_ = false;
     replan_on_demand_ = false;
+    const bool had_path = has_path_ && !on_demand && params_.replan_hysteresis > 0.0;
+    if (had_path) previous_path_.assign(astar_result_.points.begin(), astar_result_.points.end());
     astar_.plan_world(mapper_.cost_view(), Eigen::Vector2d(pose_.x, pose_.y), *goal_, astar_result_);
     has_path_ = astar_result_.has_path() && !astar_result_.points.empty();
     if (astar_result_.status == AStarStatus::BudgetExhausted) ++counters_.plans_budget_exhausted;
+    if (has_path_ && had_path && !previous_path_.empty()) {
+      const double old_cost = remaining_cost(previous_path_, astar_result_.points.back());
+      if (old_cost < std::numeric_limits<double>::infinity() &&
+          astar_result_.cost > (1.0 - params_.replan_hysteresis) * old_cost) {
+        astar_result_.points.swap(previous_path_);  // keep following the old way
+        ++counters_.plans_kept;
+      }
+    }
     if (has_path_ && !have_first_path_) {
       first_path_.assign(astar_result_.points.begin(), astar_result_.points.end());
       have_first_path_ = true;
     }
     ++counters_.plans;
     times_.plan_ms = ms_since(t0);
+  }
+
+  /// Cost (A*'s edge cost) of `path` from its point nearest the vehicle to its end on the current
+  /// map, plus the cheapest possible cost from its end to `new_end`; +inf when it crosses a lethal
+  /// cell inside the map.
+  double remaining_cost(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& new_end) const {
+    const CostView costs = mapper_.cost_view();
+    const GridGeometry& g = costs.geometry();
+    const AStarGridParams& a = params_.astar;
+    std::size_t nearest = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < path.size(); ++i) {
+      const double d = (path[i] - Eigen::Vector2d(pose_.x, pose_.y)).squaredNorm();
+      if (d < best) {
+        best = d;
+        nearest = i;
+      }
+    }
+    const auto cell_cost = [&](const Eigen::Vector2d& p) {
+      const Eigen::Vector2i c = g.cell_of(p.x(), p.y());
+      const double v = g.contains(c.x(), c.y()) ? static_cast<double>(costs(c.x(), c.y())) : a.min_cell_cost;
+      return std::max(v, a.min_cell_cost);
+    };
+    double total = 0.0;
+    double previous = cell_cost(path[nearest]);
+    if (!(previous < std::numeric_limits<double>::infinity())) return previous;
+    for (std::size_t i = nearest + 1; i < path.size(); ++i) {
+      const double c = cell_cost(path[i]);
+      if (!(c < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
+      total += (path[i] - path[i - 1]).norm() * (a.distance_weight + a.cost_weight * 0.5 * (c + previous));
+      previous = c;
+    }
+    total += (new_end - path.back()).norm() * (a.distance_weight + a.cost_weight * a.min_cell_cost);
+    return total;
   }
 
   void sample(double t_s) {
@@ -436,6 +492,17 @@ class Pipeline {
       sampler_.set_speed(std::min(r->suggested_speed_mps, params_.sampler.max_speed_mps));
       r = &sampler_.evaluate(costs, pose_, path);
       slowed_ = true;
+    }
+    // Last resort before stopping: the slowest trajectories (tightest turns, shortest reach). The
+    // sampler's advice extrapolates from the straight-ahead free length, which says "stop" in
+    // front of an obstacle even when a slow turn away from it is free.
+    if (!r->ok() && r->status == ArcSamplerStatus::kAllLethal && params_.slow_down_attempts > 0) {
+      const double slowest = std::max(params_.sampler.min_speed_mps, 0.1 * params_.speed_mps);
+      if (std::abs(sampler_.speed_mps() - slowest) > 1e-9) {
+        sampler_.set_speed(slowest);
+        r = &sampler_.evaluate(costs, pose_, path);
+        slowed_ = true;
+      }
     }
     sampler_result_ = r;
     if (r->ok()) {
@@ -468,6 +535,7 @@ class Pipeline {
   Pose2d pose_;
   AStarResult astar_result_;
   std::vector<Eigen::Vector2d> first_path_;
+  std::vector<Eigen::Vector2d> previous_path_;
   const ArcSamplerResult* sampler_result_ = nullptr;
   std::vector<TimedPose> timed_;
   std::vector<Pose2d> ref_poses_;
