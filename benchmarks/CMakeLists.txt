@@ -11,7 +11,8 @@ add_executable(offroad_benchmarks
   bench_costmap.cpp
   bench_ekf.cpp
   bench_sim.cpp
-  bench_ilqr.cpp)
+  bench_ilqr.cpp
+  bench_pipeline.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
 
