@@ -34,3 +34,7 @@ endif()
 # offroad_demo: the whole pipeline in closed loop on a simulated Warthog (figure + summary line).
 add_executable(offroad_demo demo.cpp)
 target_link_libraries(offroad_demo PRIVATE offroad_examples_common offroad_warnings)
+
+# offroad_compose_your_own: the same components composed for another robot and lidar.
+add_executable(offroad_compose_your_own compose_your_own.cpp)
+target_link_libraries(offroad_compose_your_own PRIVATE offroad_examples_common offroad_warnings)

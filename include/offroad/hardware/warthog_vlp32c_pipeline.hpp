@@ -99,11 +99,15 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   q.speed_mps = speed_mps;
   q.goal_tolerance_m = 1.5;
   q.base_from_sensor = base_from_sensor(hardware::kWarthogLidarMount);
-  // A* on the 512^2 map: a search over the whole map is ~260 k expansions (~25 ms); 60 k bounds
-  // the cycle (~5 ms) and still reaches any goal a plan of typical clutter needs.
-  q.astar.max_expansions = 60000;
+  // A* on the 512^2 map: an unreachable goal can expand everything reachable (~260 k cells,
+  // ~25 ms); 30 k (~3 ms) bounds the cycle. The closed-loop plans need 1-10 k (docs/tuning.md);
+  // a budget hit returns the path to the expanded cell closest to the goal.
+  q.astar.max_expansions = 30000;
   q.astar.heuristic = AStarHeuristic::Euclidean;
-  q.astar.min_cell_cost = 0.1;
+  // Cost floor 1: cells cheaper than flat, well-seen ground count as such, which makes the
+  // Euclidean heuristic (scaled by distance_weight + cost_weight * floor) tight enough that a plan
+  // over open ground expands a few thousand cells instead of tens of thousands.
+  q.astar.min_cell_cost = 1.0;
   q.sampler.speed_mps = speed_mps;
   q.sampler.max_speed_mps = kWarthog.max_speed_mps;
   q.sampler.horizon_s = kPaper.sampler_horizon_s;
