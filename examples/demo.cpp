@@ -109,8 +109,8 @@ Figure make_figure(const offroad::sim::Scenario& s) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  lo = lo.cwiseMin(s.goal_m) - Eigen::Vector2d(6.0, 9.0);
-  hi = hi.cwiseMax(s.goal_m) + Eigen::Vector2d(6.0, 9.0);
+  lo = lo.cwiseMin(s.goal_m) - Eigen::Vector2d(6.0, 14.0);
+  hi = hi.cwiseMax(s.goal_m) + Eigen::Vector2d(6.0, 14.0);
   Figure f;
   f.geometry.resolution_m = kFigureResolution;
   f.geometry.origin_gx = static_cast<std::int64_t>(std::floor(lo.x() / kFigureResolution));
