@@ -175,12 +175,13 @@ TEST(Pipeline, StopsWhenEveryTrajectoryIsLethal) {
   TestPipeline p;
   start_at(p, 0.0, 0.0, 0.0);
   p.set_goal({15.0, 0.0});
-  // Lethal everywhere but a 1.2 m disc around the vehicle: A* finds only a path to the closest
-  // free cell, and every trajectory (even slowed down) leaves the disc.
+  // Lethal everywhere but a 0.4 m disc around the vehicle: A* finds only a path to the closest
+  // free cell, and every trajectory leaves the disc, even the slowest (0.5 m/s for 3 s, 0.5 m
+  // turning radius: a 1 m circle). (A 1.2 m disc would hold the slowest circles: no stop then.)
   FakeMapper& m = p.mapper();
   for (int iy = 0; iy < m.geometry.height; ++iy) {
     for (int ix = 0; ix < m.geometry.width; ++ix) {
-      if (m.geometry.cell_center(ix, iy).norm() > 1.2) m.cost(iy, ix) = offroad::kLethalCost;
+      if (m.geometry.cell_center(ix, iy).norm() > 0.4) m.cost(iy, ix) = offroad::kLethalCost;
     }
   }
   p.add_scan(0.0, kNoPoints);
@@ -190,10 +191,31 @@ TEST(Pipeline, StopsWhenEveryTrajectoryIsLethal) {
   EXPECT_EQ(cmd.yaw_rate_radps, 0.0);
   EXPECT_FALSE(p.reference_valid());
   EXPECT_EQ(p.counters().samples_infeasible, 1u);
+  EXPECT_EQ(p.sampler().speed_mps(), p.params().sampler.min_speed_mps);  // the last attempt was the slowest
   // Nothing lethal and the vehicle drives again.
   m.cost.setConstant(0.1f);
   p.add_scan(0.1, kNoPoints);
   EXPECT_EQ(p.step(0.1).status, PipelineStatus::kDriving);
+}
+
+TEST(Pipeline, FallsBackToTheSlowestTurnsInATightPocket) {
+  // A free disc of 1.2 m: the sampler's own advice (from the straight-ahead free length, ~1.1 m)
+  // is to stop, but at the slowest speed a 0.5 m-radius circle fits, and the pipeline takes it.
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({15.0, 0.0});
+  FakeMapper& m = p.mapper();
+  for (int iy = 0; iy < m.geometry.height; ++iy) {
+    for (int ix = 0; ix < m.geometry.width; ++ix) {
+      if (m.geometry.cell_center(ix, iy).norm() > 1.2) m.cost(iy, ix) = offroad::kLethalCost;
+    }
+  }
+  p.add_scan(0.0, kNoPoints);
+  const auto cmd = p.step(0.0);
+  EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
+  EXPECT_EQ(p.sampler().speed_mps(), p.params().sampler.min_speed_mps);
+  ASSERT_TRUE(p.reference_valid());
+  for (const auto& pose : p.reference()) EXPECT_LT(std::hypot(pose.x, pose.y), 1.2);
 }
 
 TEST(Pipeline, SlowsDownWhenOnlyShortTrajectoriesAreFree) {
