@@ -215,7 +215,10 @@ TEST(Pipeline, FallsBackToTheSlowestTurnsInATightPocket) {
   EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
   EXPECT_EQ(p.sampler().speed_mps(), p.params().sampler.min_speed_mps);
   ASSERT_TRUE(p.reference_valid());
-  for (const auto& pose : p.reference()) EXPECT_LT(std::hypot(pose.x, pose.y), 1.2);
+  for (const auto& pose : p.reference()) {  // every reference pose lies in a free cell of the pocket
+    const Eigen::Vector2i c = m.geometry.cell_of(pose.x, pose.y);
+    EXPECT_FALSE(offroad::is_lethal(m.cost(c.y(), c.x()))) << pose.x << ", " << pose.y;
+  }
 }
 
 TEST(Pipeline, SlowsDownWhenOnlyShortTrajectoriesAreFree) {
