@@ -89,10 +89,10 @@ struct PipelineParams {
   /// at the goal instead of overshooting it by up to v * T.
   bool slow_at_goal = true;
   double approach_min_speed_mps = 0.6;
-  /// A* hysteresis: a periodic re-plan replaces a still-valid path only when it is cheaper by this
-  /// fraction (the old path's remaining cost re-evaluated on the new map, plus the cheapest cost of
-  /// reaching the new path's end from its end). Stops the plan flipping between two near-equal
-  /// ways round an obstacle at 5 Hz. 0 disables it.
+  /// A* hysteresis: a periodic re-plan replaces a still-valid path to (nearly, 2 m) the same end
+  /// only when it is cheaper by this fraction (the old path's remaining cost re-evaluated on the
+  /// new map, plus the cheapest cost of reaching the new end from its end). Stops the plan
+  /// flipping between two near-equal ways round an obstacle at 5 Hz. 0 disables it.
   double replan_hysteresis = 0.15;
   /// When every trajectory is lethal, the sampler is re-run at its suggested lower speed up to
   /// this many times before the pipeline stops.
@@ -337,6 +337,9 @@ class Pipeline {
  private:
   using Clock = std::chrono::steady_clock;
   static constexpr double kTimeEps = 1e-9;
+  /// Hysteresis applies only between paths whose ends lie within this distance, and only while
+  /// the vehicle is within it of the old path.
+  static constexpr double kKeepEndToleranceM = 2.0;
 
   static const PipelineParams& checked(const PipelineParams& p) {
     p.validate();
@@ -422,7 +425,10 @@ class Pipeline {
     astar_.plan_world(mapper_.cost_view(), Eigen::Vector2d(pose_.x, pose_.y), *goal_, astar_result_);
     has_path_ = astar_result_.has_path() && !astar_result_.points.empty();
     if (astar_result_.status == AStarStatus::BudgetExhausted) ++counters_.plans_budget_exhausted;
-    if (has_path_ && had_path && !previous_path_.empty()) {
+    // Only two ways to (nearly) the same end are comparable: when the ends differ (the search
+    // reached farther, or the old end was a fallback), the new path is always taken.
+    if (has_path_ && had_path && !previous_path_.empty() &&
+        (previous_path_.back() - astar_result_.points.back()).norm() <= kKeepEndToleranceM) {
       const double old_cost = remaining_cost(previous_path_, astar_result_.points.back());
       if (old_cost < std::numeric_limits<double>::infinity() &&
           astar_result_.cost > (1.0 - params_.replan_hysteresis) * old_cost) {
@@ -454,6 +460,7 @@ class Pipeline {
         nearest = i;
       }
     }
+    if (best > kKeepEndToleranceM * kKeepEndToleranceM) return std::numeric_limits<double>::infinity();
     const auto cell_cost = [&](const Eigen::Vector2d& p) {
       const Eigen::Vector2i c = g.cell_of(p.x(), p.y());
       const double v = g.contains(c.x(), c.y()) ? static_cast<double>(costs(c.x(), c.y())) : a.min_cell_cost;
