@@ -138,6 +138,49 @@ TEST(Pipeline, ReplansAtOnceWhenTheMapPutsALethalCellOnThePath) {
   EXPECT_TRUE(crossed);
 }
 
+TEST(Pipeline, KeepsAStillValidPathUnlessTheNewOneIsMuchCheaper) {
+  // A block between the vehicle and the goal: two mirror-image ways round it. Make the chosen side
+  // a little dearer (the other is ~8 % cheaper: kept, hysteresis 15 %), then much dearer (switch).
+  TestPipeline p;
+  start_at(p, 0.0, 0.0, 0.0);
+  p.set_goal({10.0, 0.0});
+  FakeMapper& m = p.mapper();
+  for (int iy = 0; iy < m.geometry.height; ++iy) {
+    for (int ix = 0; ix < m.geometry.width; ++ix) {
+      const Eigen::Vector2d c = m.geometry.cell_center(ix, iy);
+      if (c.x() > 4.0 && c.x() < 6.0 && std::abs(c.y()) < 1.5) m.cost(iy, ix) = offroad::kLethalCost;
+    }
+  }
+  p.add_scan(0.0, kNoPoints);
+  ASSERT_TRUE(p.step(0.0).planned);
+  double side = 0.0;
+  for (const auto& q : p.path().points) side += q.y();
+  ASSERT_NE(side, 0.0);
+  const auto set_side_cost = [&](float cost) {
+    for (int iy = 0; iy < m.geometry.height; ++iy) {
+      for (int ix = 0; ix < m.geometry.width; ++ix) {
+        const Eigen::Vector2d c = m.geometry.cell_center(ix, iy);
+        if (!offroad::is_lethal(m.cost(iy, ix)) && c.y() * side > 0.0 && std::abs(c.y()) >= 0.5) m.cost(iy, ix) = cost;
+      }
+    }
+  };
+  const auto path_side = [&] {
+    double s = 0.0;
+    for (const auto& q : p.path().points) s += q.y();
+    return s;
+  };
+  set_side_cost(0.25f);  // old way ~ +10 % over the other: keep it
+  p.add_scan(0.1, kNoPoints);
+  ASSERT_TRUE(p.step(0.2).planned);  // the periodic 5 Hz re-plan
+  EXPECT_EQ(p.counters().plans_kept, 1u);
+  EXPECT_GT(path_side() * side, 0.0);
+  set_side_cost(2.0f);  // old way ~ 2.5x the other: switch
+  p.add_scan(0.3, kNoPoints);
+  ASSERT_TRUE(p.step(0.4).planned);
+  EXPECT_EQ(p.counters().plans_kept, 1u);
+  EXPECT_LT(path_side() * side, 0.0);
+}
+
 TEST(Pipeline, ProjectsAFarGoalOntoTheMap) {
   TestPipeline p;
   start_at(p, 0.0, 0.0, 0.0);
