@@ -36,6 +36,7 @@
 #include "offroad/io/pcd_reader.hpp"
 #include "offroad/io/point_cloud.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
+#include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad/planning/arc_segment_sampler.hpp"
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad/planning/pure_pursuit.hpp"
