@@ -157,7 +157,8 @@ TEST_P(ScenarioTest, FeasibleAndShapedAsSpecified) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioTest,
-                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"), std::string("forest"), std::string("hills")),
+                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"),
+                                                              std::string("forest"), std::string("hills")),
                                             ::testing::Range(1, 6)));
 
 TEST(Scenario, LayoutIsDeterminedBySeed) {
@@ -329,7 +330,8 @@ TEST_P(ScenarioDrive, RouteIsDrivableAtTestSpeedsWithoutCollision) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioDrive,
-                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"), std::string("forest"), std::string("hills")),
+                         ::testing::Combine(::testing::Values(std::string("cones"), std::string("trail"),
+                                                              std::string("forest"), std::string("hills")),
                                             ::testing::Range(1, 6)));
 
 }  // namespace
