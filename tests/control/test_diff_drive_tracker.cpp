@@ -19,26 +19,7 @@
 #include "offroad/core/pose2.hpp"
 #include "offroad_test_data.hpp"
 
-// Counts heap allocations so a test can prove the solve path makes none.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-// GCC 12 flags free() on memory from a replaced operator new as mismatched even though both
-// sides of the pair are replaced here together.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+#include "offroad_alloc_counter.hpp"
 
 namespace {
 
@@ -363,7 +344,7 @@ TEST(Tracker, SolvesWithoutAllocating) {
   const auto ref = make_reference<double>({0, 0, 0}, {{3.0, 0.4, 10.0}});
   PlantPose pose{0.0L, 0.3L, 0.0L};
   (void)tracker->command({double(pose.x), double(pose.y), double(pose.yaw)}, ref.poses, ref.controls, 0.0);
-  const long before = g_allocations.load();
+  const long before = offroad::test::allocations();
   int solved = 0;
   for (int i = 1; i < 40; ++i) {
     const auto cmd =
@@ -371,7 +352,7 @@ TEST(Tracker, SolvesWithoutAllocating) {
     solved += cmd.status == TrackerStatus::kSolved ? 1 : 0;
     pose = drive(pose, cmd.speed_mps, cmd.yaw_rate_radps, kDt);
   }
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(offroad::test::allocations(), before);
   EXPECT_EQ(solved, 39);
 }
 

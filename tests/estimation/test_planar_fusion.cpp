@@ -14,18 +14,7 @@
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad_test_data.hpp"
 
-// Counting global allocator: the allocation-free test switches counting on around the steps.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "offroad_alloc_counter.hpp"
 
 namespace {
 
@@ -402,15 +391,13 @@ TEST(PlanarFusionMemory, StepsAndReplaysAllocateNothing) {
   const auto steps = drive(seed, 400, antenna);
   const DriveNoise noise;
   PlanarFusion fusion = make_fusion(antenna, 64);
-  g_allocations = 0;
-  g_count_allocations = true;
+  const long before = offroad::test::allocations();
   for (std::size_t k = 0; k < steps.size(); ++k) {
     offroad::test::feed_step(fusion, steps[k], noise, false);
     if (k >= 10 && steps[k - 10].has_gps) offroad::test::add_gps_fix(fusion, steps[k - 10], noise);  // late
     fusion.add_attitude(steps[k].t_s, 0.01, -0.02);
   }
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(offroad::test::allocations() - before, 0);
   EXPECT_GT(fusion.replayed(), 0u);
 }
 

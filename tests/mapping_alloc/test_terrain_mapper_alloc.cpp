@@ -16,29 +16,7 @@
 #include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// GCC 12 inlines these replacements into the tests and then calls the malloc / free pair
-// "mismatched" (a false positive that appears or not with the inlining of unrelated tests).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "offroad_alloc_counter.hpp"
 
 namespace offroad {
 namespace {
@@ -51,11 +29,11 @@ Eigen::Isometry3f pose_at(float x, float y, float yaw) {
 }
 
 TEST(TerrainMapperAlloc, CountingWorks) {
-  const long before = g_allocations.load();
+  const long before = offroad::test::allocations();
   // A direct call of the replaceable function: unlike a new-expression, it may not be elided.
   void* p = ::operator new(64);
   ::operator delete(p);
-  EXPECT_EQ(g_allocations.load() - before, 1);
+  EXPECT_EQ(offroad::test::allocations() - before, 1);
 }
 
 /// The real scan, n = 10, moving 0.3 m per scan over 25 updates (the ring wraps, scans expire,
@@ -67,7 +45,7 @@ TEST(TerrainMapperAlloc, UpdateAllocatesNothing) {
   TerrainMapperParams params;
   params.cost_map.inflation.decay_distance_m = 1.0;  // the decay path too
   TerrainMapper<> mapper(params);
-  const long before = g_allocations.load();
+  const long before = offroad::test::allocations();
   long cells = 0;
   for (int k = 0; k < 25; ++k) {
     const float s = 0.3f * static_cast<float>(k);
@@ -75,7 +53,7 @@ TEST(TerrainMapperAlloc, UpdateAllocatesNothing) {
     cells += static_cast<long>(stats.scan.cells_observed);
   }
   mapper.clear();
-  const long allocations = g_allocations.load() - before;
+  const long allocations = offroad::test::allocations() - before;
   EXPECT_EQ(allocations, 0);
   EXPECT_GT(cells, 25 * 5000);
 }
@@ -108,13 +86,13 @@ TEST(TerrainMapperAlloc, TwoMillionPointAndEmptyScansAllocateNothing) {
   TerrainMapperParams params;
   TerrainMapper<> mapper(params);
   mapper.update(big, pose_at(0.0f, 0.0f, 0.0f));  // warm-up: the ring's cell lists reach their size
-  const long before = g_allocations.load();
+  const long before = offroad::test::allocations();
   const TerrainMapperStats& stats = mapper.update(big, pose_at(0.3f, 0.1f, 0.05f));
   const std::size_t points_in = stats.scan.points_in, points_invalid = stats.scan.points_invalid;
   mapper.update(none, pose_at(0.6f, 0.2f, 0.1f));
   const std::size_t empty_in = mapper.stats().scan.points_in;
   mapper.update(big, pose_at(0.9f, 0.3f, 0.15f));
-  const long allocations = g_allocations.load() - before;
+  const long allocations = offroad::test::allocations() - before;
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(points_in, static_cast<std::size_t>(big.rows()));
   EXPECT_EQ(points_invalid, invalid);

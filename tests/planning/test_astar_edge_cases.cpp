@@ -16,24 +16,7 @@
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad_test_data.hpp"
 
-// Counts heap allocations in this test program (the no-allocation test reads the difference).
-namespace {
-std::atomic<long> g_allocations{0};
-}
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "offroad_alloc_counter.hpp"
 
 namespace {
 
@@ -455,12 +438,12 @@ TEST(AStarGridEdgeCases, RepeatedSearchesAllocateNothing) {
   offroad::AStarResult result;
   astar.plan(world.view(), {4, 4}, {120, 120}, result);  // first search: allocates the state
   ASSERT_TRUE(result.has_path());
-  const long before = g_allocations.load();
+  const long before = offroad::test::allocations();
   for (int i = 0; i < 10; ++i) {
     astar.plan(world.view(), {4, 4}, {120, 120}, result);
     astar.plan(world.view(), {4, 4}, {60, 70}, result);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(offroad::test::allocations() - before, 0);
   ASSERT_TRUE(result.has_path());
 }
 
