@@ -2,10 +2,16 @@
 //
 //   offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0]
 //                [--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]
+//                [--params FILE] [--print-params]
 //
 // Drives until arrival, the first collision or the time limit; writes DIR/<scenario>.png in the
 // paper's figure style and prints one summary line last. Exit status 0 when it arrived without a
-// collision, 1 otherwise, 2 for bad arguments.
+// collision, 1 otherwise, 2 for bad arguments or a bad parameter file (one line naming the file
+// and line, before anything is written).
+//
+// Parameters: the Warthog / VLP-32C preset at --speed, then FILE (docs/params.md; only the keys
+// it names change), then --controller when given. --print-params prints the resulting parameters
+// in the file format and exits (examples/params/warthog_vlp32c.params is that output, commented).
 #include <Eigen/Core>
 
 #include <cmath>
@@ -18,6 +24,7 @@
 
 #include "common/closed_loop.hpp"
 #include "common/png_writer.hpp"
+#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
 #include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
@@ -31,15 +38,17 @@ struct Args {
   std::string scenario = "cones";
   std::uint64_t seed = 1;
   double speed_mps = 3.0;
-  std::string controller = "sampler";
+  std::string controller;  // empty: the parameters' controller (the preset's: sampler)
   std::string out_dir = "out";
   double time_limit_s = 0.0;  // 0: from the route length
+  std::string params_file;
+  bool print_params = false;
 };
 
 int usage(const char* problem) {
   std::fprintf(stderr,
                "offroad_demo: %s\nusage: offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0] "
-               "[--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]\n",
+               "[--controller sampler|pure_pursuit] [--out DIR] [--time-limit S] [--params FILE] [--print-params]\n",
                problem);
   return 2;
 }
@@ -50,6 +59,10 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
     if (k == "--help" || k == "-h") {
       problem = "help";
       return false;
+    }
+    if (k == "--print-params") {
+      a.print_params = true;
+      continue;
     }
     if (i + 1 >= argc) {
       problem = "missing value after " + k;
@@ -69,6 +82,8 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
         a.out_dir = v;
       } else if (k == "--time-limit") {
         a.time_limit_s = std::stod(v);
+      } else if (k == "--params") {
+        a.params_file = v;
       } else {
         problem = "unknown option " + k;
         return false;
@@ -78,7 +93,7 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
       return false;
     }
   }
-  if (a.controller != "sampler" && a.controller != "pure_pursuit") {
+  if (!a.controller.empty() && a.controller != "sampler" && a.controller != "pure_pursuit") {
     problem = "--controller must be sampler or pure_pursuit";
     return false;
   }
@@ -202,14 +217,28 @@ int main(int argc, char** argv) {
   Args args;
   std::string problem;
   if (!parse(argc, argv, args, problem)) return usage(problem.c_str());
+  offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
+  try {
+    if (!args.params_file.empty()) params = offroad::read_warthog_vlp32c_params(args.params_file, params);
+  } catch (const offroad::Error& e) {  // one line: "offroad_demo: FILE:LINE: problem"
+    std::fprintf(stderr, "offroad_demo: %s\n", e.what());
+    return 2;
+  }
+  if (!args.controller.empty()) {
+    params.pipeline.controller = args.controller == "pure_pursuit" ? offroad::PipelineController::kPurePursuit
+                                                                   : offroad::PipelineController::kSampler;
+  }
+  const std::string controller =
+      params.pipeline.controller == offroad::PipelineController::kPurePursuit ? "pure_pursuit" : "sampler";
+  if (args.print_params) {
+    std::fputs(offroad::warthog_vlp32c_params_text(params).c_str(), stdout);
+    return 0;
+  }
   try {
     offroad::sim::ScenarioParams sp;
     sp.seed = args.seed;
     const offroad::sim::Scenario scenario = offroad::sim::make_scenario(args.scenario, sp);
 
-    offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
-    params.pipeline.controller = args.controller == "pure_pursuit" ? offroad::PipelineController::kPurePursuit
-                                                                   : offroad::PipelineController::kSampler;
     offroad::WarthogVlp32cPipeline pipeline(params);
 
     offroad::examples::ClosedLoopOptions options;
@@ -299,7 +328,7 @@ int main(int argc, char** argv) {
         "scenario=%s controller=%s reached_goal=%d collisions=%d min_clearance_m=%.3f time_s=%.2f path_m=%.2f "
         "cycles=%ld "
         "map_ms_p50=%.3f plan_ms_p50=%.3f sample_ms_p50=%.3f control_ms_p50=%.3f cycle_ms_max=%.3f\n",
-        args.scenario.c_str(), args.controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s,
+        args.scenario.c_str(), controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s,
         r.path_m, r.cycles, percentile(r.map_ms, 0.5), percentile(r.plan_ms, 0.5), percentile(r.sample_ms, 0.5),
         percentile(r.control_ms, 0.5), cycle_max);
     return r.arrived && r.collisions == 0 ? 0 : 1;
