@@ -35,6 +35,14 @@ endif()
 add_executable(offroad_demo demo.cpp)
 target_link_libraries(offroad_demo PRIVATE offroad_examples_common offroad_warnings)
 
+if(OFFROAD_BUILD_TESTS)
+  # offroad_demo --params FILE: the parameter-file failures through the tool.
+  target_sources(offroad_test_tools PRIVATE tests/test_demo_params.cpp)
+  target_compile_definitions(offroad_test_tools PRIVATE "OFFROAD_DEMO_EXE=\"$<TARGET_FILE:offroad_demo>\""
+                                                        "OFFROAD_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+  add_dependencies(offroad_test_tools offroad_demo)
+endif()
+
 # offroad_compose_your_own: the same components composed for another robot and lidar.
 add_executable(offroad_compose_your_own compose_your_own.cpp)
 target_link_libraries(offroad_compose_your_own PRIVATE offroad_examples_common offroad_warnings)

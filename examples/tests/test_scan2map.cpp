@@ -231,6 +231,37 @@ TEST_F(Scan2MapTool, TruncatedFileFailsWithNoPartialOutput) {
   EXPECT_TRUE(!fs::exists(dir_ / "out") || fs::is_empty(dir_ / "out"));
 }
 
+TEST_F(Scan2MapTool, MalformedPcdAndKittiNameFileAndPositionWithNoPartialOutput) {
+  // Each malformed kind through the tool: exit status 2, exactly one line "offroad_scan2map:
+  // FILE:POSITION: problem" on stderr, nothing on stdout, nothing in the output folder.
+  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+                             "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n";
+  struct Case {
+    std::string name, flag, bytes, where;
+  };
+  const Case cases[] = {
+      {"bad_header.pcd", "--pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 four\n", ":3: "},
+      {"bad_value.pcd", "--pcd", header + "DATA ascii\n1 2 0.5\n-3 x 0.25\n", ":12: "},
+      {"short_ascii.pcd", "--pcd", header + "DATA ascii\n1 2 0.5\n", ""},
+      {"short_binary.pcd", "--pcd", header + "DATA binary\n" + std::string(20, '\0'), "offset"},
+      {"crlf_bad.pcd", "--pcd", "VERSION .7\r\nFIELDS x y z\r\nSIZE 4 4\r\n", ":3: "},
+      {"empty.bin", "--kitti", "", ""},
+      {"truncated.bin", "--kitti", std::string(16 * 3 + 5, '\1'), "offset"},
+  };
+  for (const Case& c : cases) {
+    const fs::path file = dir_ / c.name;
+    std::ofstream(file, std::ios::binary) << c.bytes;
+    const fs::path out = dir_ / ("out_" + c.name);
+    const ToolRun r = run(c.flag + " " + file.string() + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << c.name;
+    EXPECT_EQ(r.err.rfind("offroad_scan2map: " + file.string(), 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.where), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.name << ": " << r.out;
+    EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << c.name;
+  }
+}
+
 TEST_F(Scan2MapTool, BadArgumentsExitWithStatusTwo) {
   const fs::path scan = write_kitti("scan.bin", {1.0f, 1.0f, 1.0f, 0.0f});
   for (const std::string& args : {"--kitti " + scan.string(), "--kitti " + scan.string() + " --out x --size abc",
