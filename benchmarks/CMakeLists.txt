@@ -29,3 +29,12 @@ endif()
 # offroad_movingai MAP SCEN: the MovingAI runner for AStarGrid (lands in build/bin/).
 add_executable(offroad_movingai offroad_movingai.cpp)
 target_link_libraries(offroad_movingai PRIVATE offroad::offroad offroad_warnings)
+
+if(OFFROAD_BUILD_TESTS)
+  # offroad_movingai as a user runs it (malformed map / scenario files: exit status 2, one line).
+  include(GoogleTest)
+  offroad_add_test(tools_movingai tests/test_movingai_tool.cpp)
+  target_compile_definitions(offroad_test_tools_movingai PRIVATE
+    "OFFROAD_MOVINGAI_EXE=\"$<TARGET_FILE:offroad_movingai>\"")
+  add_dependencies(offroad_test_tools_movingai offroad_movingai)
+endif()
