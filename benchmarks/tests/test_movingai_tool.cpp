@@ -59,8 +59,7 @@ class MovingAiTool : public ::testing::Test {
 // 4 x 3 with a wall in column 2 open only in the bottom row (y = 2). Without corner cutting,
 // (0,0) -> (3,0) goes (1,1) (1,2) (2,2) (3,2) (3,1) (3,0): one diagonal and five straight steps.
 const std::string kMap = "type octile\nheight 3\nwidth 4\nmap\n..@.\n..@.\n....\n";
-const std::string kScen =
-    "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\t6.41421356\n0\tm.map\t4\t3\t0\t0\t1\t1\t1.41421356\n";
+const std::string kScen = "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\t6.41421356\n0\tm.map\t4\t3\t0\t0\t1\t1\t1.41421356\n";
 
 TEST_F(MovingAiTool, ATinyBenchmarkSolves) {
   const fs::path map = write("m.map", kMap);
@@ -83,11 +82,11 @@ TEST_F(MovingAiTool, MalformedMapOrScenarioFailsWithOneLineAndNoOutput) {
       {"type octile\r\nheight 3\r\nwidth 4\r\nmap\r\n..@.\r\n..@.\r\n....\r\nextra\r\n", kScen, "m.map", ":8: "},
       {kMap, "version 2\n", "m.scen", ":1: "},
       {kMap, "", "m.scen", ":1: "},
-      {kMap, "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\n", "m.scen", ":2: "},            // 8 columns
+      {kMap, "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\n", "m.scen", ":2: "},  // 8 columns
       {kMap, "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\t6.4\n0\tm.map\t4\t3\t0\t9\t1\t1\t1.4\n", "m.scen",
-       ":3: "},                                                                       // start off the map
-      {kMap, "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\tlong\n", "m.scen", ":2: "},      // bad length
-      {kMap, "version 1\n0\tm.map\t8\t8\t0\t0\t3\t0\t6.4\n", "m.scen", ":2: "},       // other map size
+       ":3: "},                                                                   // start off the map
+      {kMap, "version 1\n0\tm.map\t4\t3\t0\t0\t3\t0\tlong\n", "m.scen", ":2: "},  // bad length
+      {kMap, "version 1\n0\tm.map\t8\t8\t0\t0\t3\t0\t6.4\n", "m.scen", ":2: "},   // other map size
   };
   int i = 0;
   for (const Case& c : cases) {

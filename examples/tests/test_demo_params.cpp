@@ -66,8 +66,9 @@ TEST_F(DemoParamsTool, TheExampleFileIsTheDefaultAndAFileChangesWhatItNames) {
   EXPECT_EQ(example.out, defaults.out);
   EXPECT_NE(defaults.out.find("\ncontroller = sampler\n"), std::string::npos);
 
-  const fs::path mine = write("mine.params", "# a robot with a smaller map\r\n[mapper]\r\ngrid.size_cells = 256\r\n"
-                                             "[pipeline]\r\ncontroller = pure_pursuit\r\n");
+  const fs::path mine = write("mine.params",
+                              "# a robot with a smaller map\r\n[mapper]\r\ngrid.size_cells = 256\r\n"
+                              "[pipeline]\r\ncontroller = pure_pursuit\r\n");
   const ToolRun r = run("--params " + mine.string() + " --print-params");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("\ngrid.size_cells = 256\n"), std::string::npos);

@@ -234,8 +234,9 @@ TEST_F(Scan2MapTool, TruncatedFileFailsWithNoPartialOutput) {
 TEST_F(Scan2MapTool, MalformedPcdAndKittiNameFileAndPositionWithNoPartialOutput) {
   // Each malformed kind through the tool: exit status 2, exactly one line "offroad_scan2map:
   // FILE:POSITION: problem" on stderr, nothing on stdout, nothing in the output folder.
-  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
-                             "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n";
+  const std::string header =
+      "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n";
   struct Case {
     std::string name, flag, bytes, where;
   };

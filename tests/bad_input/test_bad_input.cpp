@@ -80,10 +80,9 @@ TEST(TerrainMapperBadPoints, BadPointsAreCountedAndEveryLayerEqualsTheCleanScans
   params.grid.size_cells = 160;  // 32 m at 0.2 m: small and quick
   params.scans = 3;
   offroad::TerrainMapper<> clean(params), dirty(params);
-  const Eigen::Vector3f bad[] = {
-      {kNaN, 1.0f, -1.0f}, {1.0f, kNaN, -1.0f}, {1.0f, 1.0f, kNaN}, {kInf, 0.0f, 0.0f},  {0.0f, -kInf, 0.0f},
-      {2.0f, 2.0f, kInf},  {0.0f, 0.0f, 0.0f},  {1e6f, 0.0f, -1.0f}, {0.0f, -2e6f, -1.0f}, {3.0f, 3.0f, 1e7f},
-      {kNaN, kNaN, kNaN},  {-1e30f, 1e30f, 0.0f}};
+  const Eigen::Vector3f bad[] = {{kNaN, 1.0f, -1.0f},  {1.0f, kNaN, -1.0f}, {1.0f, 1.0f, kNaN}, {kInf, 0.0f, 0.0f},
+                                 {0.0f, -kInf, 0.0f},  {2.0f, 2.0f, kInf},  {0.0f, 0.0f, 0.0f}, {1e6f, 0.0f, -1.0f},
+                                 {0.0f, -2e6f, -1.0f}, {3.0f, 3.0f, 1e7f},  {kNaN, kNaN, kNaN}, {-1e30f, 1e30f, 0.0f}};
   constexpr std::size_t kBad = sizeof bad / sizeof bad[0];
   for (int k = 0; k < 4; ++k) {
     const auto pts = clean_scan(seed + static_cast<std::uint64_t>(k), 20000);
@@ -93,7 +92,8 @@ TEST(TerrainMapperBadPoints, BadPointsAreCountedAndEveryLayerEqualsTheCleanScans
       if (i % 1000 == 0) mixed.push_back(bad[(i / 1000) % kBad]);  // spread through the scan
     }
     const std::size_t n_bad = mixed.size() - pts.size();
-    const auto pose = pose_at(0.7f * static_cast<float>(k), -0.3f * static_cast<float>(k), 0.1f * static_cast<float>(k));
+    const auto pose =
+        pose_at(0.7f * static_cast<float>(k), -0.3f * static_cast<float>(k), 0.1f * static_cast<float>(k));
     const auto& sc = clean.update(pts, pose);
     const std::size_t clean_invalid = sc.scan.points_invalid;
     const auto& sd = dirty.update(mixed, pose);
@@ -154,7 +154,8 @@ TEST(PlanarFusionBadGps, A100mJumpIsGatedCountedAndTheEstimateIsIntact) {
     const double t = 0.05 * k;
     // Truth: a gentle arc at 2 m/s; odometry every step, GPS at 5 Hz.
     const double yaw = 0.3 + 0.05 * t;
-    const Eigen::Vector2d truth(2.0 / 0.05 * (std::sin(yaw) - std::sin(0.3)), -2.0 / 0.05 * (std::cos(yaw) - std::cos(0.3)));
+    const Eigen::Vector2d truth(2.0 / 0.05 * (std::sin(yaw) - std::sin(0.3)),
+                                -2.0 / 0.05 * (std::cos(yaw) - std::cos(0.3)));
     const double v = 2.0 + 0.05 * n01(rng), w = 0.05 + 0.01 * n01(rng);
     clean.add_odometry(t, v, w, Eigen::Matrix2d::Identity() * 0.01);
     jumped.add_odometry(t, v, w, Eigen::Matrix2d::Identity() * 0.01);
@@ -205,98 +206,138 @@ TEST(InvalidParameters, EveryComponentNamesTheFieldAtConstruction) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   using offroad::WrappingGridParams;
   const auto grid = [](const WrappingGridParams& p) { offroad::ScanLayers layers(p); };
-  expect_field<WrappingGridParams>("resolution_m", [](auto& p) { p.resolution_m = 0.0; }, grid);
-  expect_field<WrappingGridParams>("resolution_m", [](auto& p) { p.resolution_m = -0.2; }, grid);
-  expect_field<WrappingGridParams>("resolution_m", [&](auto& p) { p.resolution_m = nan; }, grid);
-  expect_field<WrappingGridParams>("size_cells", [](auto& p) { p.size_cells = 0; }, grid);
-  expect_field<WrappingGridParams>("roi_size_cells", [](auto& p) { p.roi_size_cells = 513; }, grid);
-  expect_field<WrappingGridParams>("roi_size_cells", [](auto& p) { p.roi_size_cells = -1; }, grid);
+  expect_field<WrappingGridParams>(
+      "resolution_m", [](auto& p) { p.resolution_m = 0.0; }, grid);
+  expect_field<WrappingGridParams>(
+      "resolution_m", [](auto& p) { p.resolution_m = -0.2; }, grid);
+  expect_field<WrappingGridParams>(
+      "resolution_m", [&](auto& p) { p.resolution_m = nan; }, grid);
+  expect_field<WrappingGridParams>(
+      "size_cells", [](auto& p) { p.size_cells = 0; }, grid);
+  expect_field<WrappingGridParams>(
+      "roi_size_cells", [](auto& p) { p.roi_size_cells = 513; }, grid);
+  expect_field<WrappingGridParams>(
+      "roi_size_cells", [](auto& p) { p.roi_size_cells = -1; }, grid);
   expect_field<WrappingGridParams>(
       "roi_size_cells", [](auto& p) { p.roi_size_cells = 600; },
       [](const WrappingGridParams& p) { offroad::WrappingGridMap<float> m(p); });
 
   using offroad::CircularMapBufferParams;
   const auto ring = [](const CircularMapBufferParams& p) { offroad::CircularMapBuffer b(p); };
-  expect_field<CircularMapBufferParams>("scans", [](auto& p) { p.scans = 0; }, ring);
-  expect_field<CircularMapBufferParams>("scans", [](auto& p) { p.scans = 1001; }, ring);
-  expect_field<CircularMapBufferParams>("rebase_interval_scans", [](auto& p) { p.rebase_interval_scans = 0; }, ring);
-  expect_field<CircularMapBufferParams>("resolution_m", [](auto& p) { p.grid.resolution_m = 0.0; }, ring);
+  expect_field<CircularMapBufferParams>(
+      "scans", [](auto& p) { p.scans = 0; }, ring);
+  expect_field<CircularMapBufferParams>(
+      "scans", [](auto& p) { p.scans = 1001; }, ring);
+  expect_field<CircularMapBufferParams>(
+      "rebase_interval_scans", [](auto& p) { p.rebase_interval_scans = 0; }, ring);
+  expect_field<CircularMapBufferParams>(
+      "resolution_m", [](auto& p) { p.grid.resolution_m = 0.0; }, ring);
 
   using offroad::ScanRasterizerParams;
   const auto raster = [](const ScanRasterizerParams& p) { offroad::ScanRasterizer r(p); };
-  expect_field<ScanRasterizerParams>("roi_radius_m", [](auto& p) { p.roi_radius_m = 0.0; }, raster);
-  expect_field<ScanRasterizerParams>("obstacle_threshold_m", [](auto& p) { p.obstacle_threshold_m = -0.1f; }, raster);
-  expect_field<ScanRasterizerParams>("max_abs_coordinate_m", [](auto& p) { p.max_abs_coordinate_m = kInf; }, raster);
+  expect_field<ScanRasterizerParams>(
+      "roi_radius_m", [](auto& p) { p.roi_radius_m = 0.0; }, raster);
+  expect_field<ScanRasterizerParams>(
+      "obstacle_threshold_m", [](auto& p) { p.obstacle_threshold_m = -0.1f; }, raster);
+  expect_field<ScanRasterizerParams>(
+      "max_abs_coordinate_m", [](auto& p) { p.max_abs_coordinate_m = kInf; }, raster);
 
   using offroad::TerrainMapperParams;
   const auto mapper = [](const TerrainMapperParams& p) { offroad::TerrainMapper<> m(p); };
-  expect_field<TerrainMapperParams>("resolution_m", [](auto& p) { p.grid.resolution_m = 0.0; }, mapper);
-  expect_field<TerrainMapperParams>("roi_size_cells", [](auto& p) { p.grid.roi_size_cells = 1024; }, mapper);
-  expect_field<TerrainMapperParams>("scans", [](auto& p) { p.scans = 0; }, mapper);
-  expect_field<TerrainMapperParams>("radius_cells", [](auto& p) { p.fill.radius_cells = 0; }, mapper);
-  expect_field<TerrainMapperParams>("obstacle_cost", [](auto& p) { p.cost.obstacle_cost = 0.0f; }, mapper);
-  expect_field<TerrainMapperParams>("robot_radius_m", [](auto& p) { p.cost_map.inflation.robot_radius_m = -1.0; },
-                                    mapper);
-  expect_field<TerrainMapperParams>("obstacle_fraction", [](auto& p) { p.obstacle_fraction = 1.0f; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "resolution_m", [](auto& p) { p.grid.resolution_m = 0.0; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "roi_size_cells", [](auto& p) { p.grid.roi_size_cells = 1024; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "scans", [](auto& p) { p.scans = 0; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "radius_cells", [](auto& p) { p.fill.radius_cells = 0; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "obstacle_cost", [](auto& p) { p.cost.obstacle_cost = 0.0f; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "robot_radius_m", [](auto& p) { p.cost_map.inflation.robot_radius_m = -1.0; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "obstacle_fraction", [](auto& p) { p.obstacle_fraction = 1.0f; }, mapper);
 
   using offroad::NormalizedConvolutionParams;
   const auto fill = [](const NormalizedConvolutionParams& p) { offroad::NormalizedConvolution<float> f(p, 8, 8); };
-  expect_field<NormalizedConvolutionParams>("sigma_cells", [](auto& p) { p.sigma_cells = 0.0; }, fill);
-  expect_field<NormalizedConvolutionParams>("min_support", [](auto& p) { p.min_support = 0.0; }, fill);
-  expect_field<NormalizedConvolutionParams>("observed_min_certainty", [](auto& p) { p.observed_min_certainty = 1.0; },
-                                            fill);
+  expect_field<NormalizedConvolutionParams>(
+      "sigma_cells", [](auto& p) { p.sigma_cells = 0.0; }, fill);
+  expect_field<NormalizedConvolutionParams>(
+      "min_support", [](auto& p) { p.min_support = 0.0; }, fill);
+  expect_field<NormalizedConvolutionParams>(
+      "observed_min_certainty", [](auto& p) { p.observed_min_certainty = 1.0; }, fill);
   expect_field<offroad::GradientParams>(
       "resolution_m", [](auto& p) { p.resolution_m = 0.0; },
       [](const offroad::GradientParams& p) { offroad::Gradient<float> g(p, 8, 8); });
 
   using offroad::InflationParams;
   const auto inflation = [](const InflationParams& p) { offroad::Inflation i(p, 8, 8); };
-  expect_field<InflationParams>("resolution_m", [](auto& p) { p.resolution_m = 0.0; }, inflation);
-  expect_field<InflationParams>("robot_radius_m", [](auto& p) { p.robot_radius_m = 30.0; }, inflation);  // > 126 cells
-  expect_field<InflationParams>("inflated_cost", [](auto& p) { p.inflated_cost = kInf; }, inflation);
+  expect_field<InflationParams>(
+      "resolution_m", [](auto& p) { p.resolution_m = 0.0; }, inflation);
+  expect_field<InflationParams>(
+      "robot_radius_m", [](auto& p) { p.robot_radius_m = 30.0; }, inflation);  // > 126 cells
+  expect_field<InflationParams>(
+      "inflated_cost", [](auto& p) { p.inflated_cost = kInf; }, inflation);
   expect_field<offroad::CostMapParams>(
       "decay_rate_per_m", [](auto& p) { p.inflation.decay_rate_per_m = -1.0; },
       [](const offroad::CostMapParams& p) { offroad::CostMap<> c(p, 8, 8); });
   using offroad::DefaultCostParams;
   const auto cost = [](const DefaultCostParams& p) { offroad::DefaultCost c(p); };
-  expect_field<DefaultCostParams>("slope_weight", [](auto& p) { p.slope_weight = -1.0f; }, cost);
-  expect_field<DefaultCostParams>("lethal_step_height_m", [](auto& p) { p.lethal_step_height_m = 0.1f; }, cost);
+  expect_field<DefaultCostParams>(
+      "slope_weight", [](auto& p) { p.slope_weight = -1.0f; }, cost);
+  expect_field<DefaultCostParams>(
+      "lethal_step_height_m", [](auto& p) { p.lethal_step_height_m = 0.1f; }, cost);
   expect_field<offroad::SlopeLimitedCostParams>(
       "lethal_slope", [](auto& p) { p.lethal_slope = 0.0f; },
       [](const offroad::SlopeLimitedCostParams& p) { offroad::SlopeLimitedCost c(p); });
 
   using offroad::AStarGridParams;
   const auto astar = [](const AStarGridParams& p) { offroad::AStarGrid a(p); };
-  expect_field<AStarGridParams>("distance_weight", [](auto& p) { p.distance_weight = 0.0; }, astar);
-  expect_field<AStarGridParams>("cost_weight", [&](auto& p) { p.cost_weight = nan; }, astar);
-  expect_field<AStarGridParams>("max_start_escape_m", [](auto& p) { p.max_start_escape_m = -1.0; }, astar);
+  expect_field<AStarGridParams>(
+      "distance_weight", [](auto& p) { p.distance_weight = 0.0; }, astar);
+  expect_field<AStarGridParams>(
+      "cost_weight", [&](auto& p) { p.cost_weight = nan; }, astar);
+  expect_field<AStarGridParams>(
+      "max_start_escape_m", [](auto& p) { p.max_start_escape_m = -1.0; }, astar);
 
   using offroad::ArcSegmentSamplerParams;
   const auto sampler = [](const ArcSegmentSamplerParams& p) { offroad::ArcSegmentSampler s(p); };
-  expect_field<ArcSegmentSamplerParams>("omega_samples", [](auto& p) { p.omega_samples = 0; }, sampler);
-  expect_field<ArcSegmentSamplerParams>("t1_samples", [](auto& p) { p.t1_samples = 0; }, sampler);
-  expect_field<ArcSegmentSamplerParams>("t2_samples", [](auto& p) { p.t2_samples = 0; }, sampler);
-  expect_field<ArcSegmentSamplerParams>("horizon_s", [&](auto& p) { p.horizon_s = nan; }, sampler);
+  expect_field<ArcSegmentSamplerParams>(
+      "omega_samples", [](auto& p) { p.omega_samples = 0; }, sampler);
+  expect_field<ArcSegmentSamplerParams>(
+      "t1_samples", [](auto& p) { p.t1_samples = 0; }, sampler);
+  expect_field<ArcSegmentSamplerParams>(
+      "t2_samples", [](auto& p) { p.t2_samples = 0; }, sampler);
+  expect_field<ArcSegmentSamplerParams>(
+      "horizon_s", [&](auto& p) { p.horizon_s = nan; }, sampler);
   expect_field<offroad::PurePursuitParams>(
       "lookahead_m", [](auto& p) { p.lookahead_m = 0.0; },
       [](const offroad::PurePursuitParams& p) { offroad::PurePursuit pp(p); });
 
-  expect_field<offroad::EkfParams>("min_variance", [](auto& p) { p.min_variance = -1.0; },
-                                   [](const offroad::EkfParams& p) { p.validate(); });
+  expect_field<offroad::EkfParams>(
+      "min_variance", [](auto& p) { p.min_variance = -1.0; }, [](const offroad::EkfParams& p) { p.validate(); });
   using offroad::PlanarFusionParams;
   const auto fusion = [](const PlanarFusionParams& p) { offroad::PlanarFusion f(p); };
-  expect_field<PlanarFusionParams>("history_size", [](auto& p) { p.history_size = 1; }, fusion);
-  expect_field<PlanarFusionParams>("gps_gate_chi2", [](auto& p) { p.gps_gate_chi2 = 0.0; }, fusion);
-  expect_field<PlanarFusionParams>("max_future_s", [](auto& p) { p.max_future_s = 0.0; }, fusion);
+  expect_field<PlanarFusionParams>(
+      "history_size", [](auto& p) { p.history_size = 1; }, fusion);
+  expect_field<PlanarFusionParams>(
+      "gps_gate_chi2", [](auto& p) { p.gps_gate_chi2 = 0.0; }, fusion);
+  expect_field<PlanarFusionParams>(
+      "max_future_s", [](auto& p) { p.max_future_s = 0.0; }, fusion);
 
   using offroad::DiffDriveTrackerParams;
   const auto tracker = [](const DiffDriveTrackerParams& p) { offroad::DiffDriveTracker<double, 30> t(p); };
-  expect_field<DiffDriveTrackerParams>("dt_s", [](auto& p) { p.vehicle.dt_s = 0.0; }, tracker);
-  expect_field<DiffDriveTrackerParams>("max_speed_mps", [](auto& p) { p.vehicle.max_speed_mps = -1.0; }, tracker);
-  expect_field<DiffDriveTrackerParams>("position_weight", [](auto& p) { p.cost.position_weight = -1.0; }, tracker);
-  expect_field<DiffDriveTrackerParams>("max_iterations", [](auto& p) { p.solver.max_iterations = 0; }, tracker);
-  expect_field<DiffDriveTrackerParams>("line_search_factor", [](auto& p) { p.solver.line_search_factor = 1.0; },
-                                       tracker);
+  expect_field<DiffDriveTrackerParams>(
+      "dt_s", [](auto& p) { p.vehicle.dt_s = 0.0; }, tracker);
+  expect_field<DiffDriveTrackerParams>(
+      "max_speed_mps", [](auto& p) { p.vehicle.max_speed_mps = -1.0; }, tracker);
+  expect_field<DiffDriveTrackerParams>(
+      "position_weight", [](auto& p) { p.cost.position_weight = -1.0; }, tracker);
+  expect_field<DiffDriveTrackerParams>(
+      "max_iterations", [](auto& p) { p.solver.max_iterations = 0; }, tracker);
+  expect_field<DiffDriveTrackerParams>(
+      "line_search_factor", [](auto& p) { p.solver.line_search_factor = 1.0; }, tracker);
 
   using offroad::WarthogVlp32cPipelineParams;
   const auto warthog = [](const WarthogVlp32cPipelineParams& p) { offroad::WarthogVlp32cPipeline w(p); };
@@ -306,15 +347,15 @@ TEST(InvalidParameters, EveryComponentNamesTheFieldAtConstruction) {
       mutate(p);
     };
   };
-  expect_field<WarthogVlp32cPipelineParams>(
-      "resolution_m", preset([](auto& p) { p.mapper.grid.resolution_m = 0.0; }), warthog);
+  expect_field<WarthogVlp32cPipelineParams>("resolution_m", preset([](auto& p) { p.mapper.grid.resolution_m = 0.0; }),
+                                            warthog);
   expect_field<WarthogVlp32cPipelineParams>("lethal_slope", preset([](auto& p) { p.lethal_slope = -1.0f; }), warthog);
-  expect_field<WarthogVlp32cPipelineParams>(
-      "mapping_rate_hz", preset([](auto& p) { p.pipeline.mapping_rate_hz = 0.0; }), warthog);
-  expect_field<WarthogVlp32cPipelineParams>(
-      "slow_down_attempts", preset([](auto& p) { p.pipeline.slow_down_attempts = -1; }), warthog);
-  expect_field<WarthogVlp32cPipelineParams>(
-      "omega_samples", preset([](auto& p) { p.pipeline.sampler.omega_samples = 0; }), warthog);
+  expect_field<WarthogVlp32cPipelineParams>("mapping_rate_hz",
+                                            preset([](auto& p) { p.pipeline.mapping_rate_hz = 0.0; }), warthog);
+  expect_field<WarthogVlp32cPipelineParams>("slow_down_attempts",
+                                            preset([](auto& p) { p.pipeline.slow_down_attempts = -1; }), warthog);
+  expect_field<WarthogVlp32cPipelineParams>("omega_samples",
+                                            preset([](auto& p) { p.pipeline.sampler.omega_samples = 0; }), warthog);
   expect_field<WarthogVlp32cPipelineParams>(
       "base_from_sensor", preset([&](auto& p) { p.pipeline.base_from_sensor.translation().x() = nan; }), warthog);
 

@@ -74,7 +74,8 @@ TEST(PipelineBadGoal, NonFiniteGoalIsRejectedWithTheFieldAndThePreviousGoalKept)
   p.add_scan(0.0, kNoPoints);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector2d& bad : {Eigen::Vector2d(nan, 0.0), Eigen::Vector2d(0.0, inf), Eigen::Vector2d(-inf, nan)}) {
+  for (const Eigen::Vector2d& bad :
+       {Eigen::Vector2d(nan, 0.0), Eigen::Vector2d(0.0, inf), Eigen::Vector2d(-inf, nan)}) {
     try {
       p.set_goal(bad);
       ADD_FAILURE() << "no throw";
@@ -171,8 +172,8 @@ std::vector<Eigen::Vector3f> big_scan(std::uint64_t seed, std::size_t n, std::si
   std::uniform_real_distribution<float> xy(-20.0f, 20.0f), dz(-0.02f, 0.02f);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  const Eigen::Vector3f bad_points[] = {{nan, 0.0f, 0.0f}, {0.0f, inf, 0.0f}, {0.0f, 0.0f, 0.0f},
-                                        {1e6f, 1.0f, -1.0f}, {1.0f, -2e6f, -1.0f}};
+  const Eigen::Vector3f bad_points[] = {
+      {nan, 0.0f, 0.0f}, {0.0f, inf, 0.0f}, {0.0f, 0.0f, 0.0f}, {1e6f, 1.0f, -1.0f}, {1.0f, -2e6f, -1.0f}};
   std::vector<Eigen::Vector3f> pts(n);
   bad = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -205,7 +206,8 @@ TEST(PipelineBigScan, TwoMillionPointsWithBadOnesMapWithoutAllocatingAndTheCycle
     const double t = 0.1 * k;
     const auto t0 = std::chrono::steady_clock::now();
     ASSERT_TRUE(p.add_scan(t, scan));
-    worst_ms = std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    worst_ms =
+        std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     const auto& s = p.mapper().stats();
     EXPECT_EQ(s.scan.points_in, scan.size());
     EXPECT_EQ(s.scan.points_invalid, bad);  // every bad point counted, nothing else

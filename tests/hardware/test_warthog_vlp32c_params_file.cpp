@@ -116,7 +116,8 @@ TEST(WarthogParamsFile, ValidateCatchesOutOfRangeValuesWithFieldAndLine) {
       {"[mapper]\ngrid.roi_size_cells = 600\n", "w.params:2: [mapper] invalid parameter 'roi_size_cells'"},
       {"[mapper]\nscans = 0\n", "w.params:2: [mapper] invalid parameter 'scans'"},
       {"[mapper]\nlethal_slope = -1\n", "w.params:2: [mapper] invalid parameter 'lethal_slope'"},
-      {"[mapper]\ncost_map.inflation.robot_radius_m = 100\n", "w.params:2: [mapper] invalid parameter 'robot_radius_m'"},
+      {"[mapper]\ncost_map.inflation.robot_radius_m = 100\n",
+       "w.params:2: [mapper] invalid parameter 'robot_radius_m'"},
       {"[sampler]\nomega_samples = 0\n", "w.params:2: [sampler] invalid parameter 'omega_samples'"},
       {"[sampler]\nt2_samples = 0\n", "w.params:2: [sampler] invalid parameter 't2_samples'"},
       {"[astar]\ndistance_weight = 0\n", "w.params:2: [astar] invalid parameter 'distance_weight'"},
@@ -134,8 +135,18 @@ TEST(WarthogParamsFile, ValidateCatchesOutOfRangeValuesWithFieldAndLine) {
   }
 }
 
+TEST(WarthogParamsFile, ASlowerVehicleLowersBothSpeeds) {
+  // The sampler runs at [pipeline] speed_mps: lowering V_max with it must validate.
+  const WarthogVlp32cPipelineParams w = apply("[sampler]\nmax_speed_mps = 2\n[pipeline]\nspeed_mps = 1.5\n");
+  EXPECT_EQ(w.pipeline.sampler.max_speed_mps, 2.0);
+  EXPECT_EQ(w.pipeline.sampler.speed_mps, 1.5);
+  offroad::WarthogVlp32cPipeline pipeline(w);
+  EXPECT_EQ(pipeline.sampler().speed_mps(), 1.5);
+}
+
 TEST(WarthogParamsFile, NonFiniteValuesAreRejectedWhereTheFieldMustBeFinite) {
-  EXPECT_NE(error_of("[mapper]\ngrid.resolution_m = inf\n").find("w.params:2: 'grid.resolution_m' in [mapper]: 'inf' must be finite"),
+  EXPECT_NE(error_of("[mapper]\ngrid.resolution_m = inf\n")
+                .find("w.params:2: 'grid.resolution_m' in [mapper]: 'inf' must be finite"),
             std::string::npos);
   EXPECT_NE(error_of("[pipeline]\nspeed_mps = nan\n").find("w.params:2:"), std::string::npos);
   EXPECT_NE(error_of("[fusion]\ngps_antenna_offset_m = 0 inf\n").find("must be finite"), std::string::npos);

@@ -141,7 +141,7 @@ TEST(ParamsFile, CrlfLineEndingsAreAccepted) {
 }
 
 TEST(ParamsFile, MalformedLinesNameFileAndLine) {
-  expect_error("[a]\nrate_hz 20\n", 2, "expected 'key = value'");       // missing '='
+  expect_error("[a]\nrate_hz 20\n", 2, "expected 'key = value'");  // missing '='
   expect_error("[a]\n= 20\n", 2, "missing key");
   expect_error("[a]\nrate_hz =\n", 2, "missing value");
   expect_error("[a]\nrate_hz = # only a comment\n", 2, "missing value");

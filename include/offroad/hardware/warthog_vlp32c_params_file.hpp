@@ -69,6 +69,7 @@ inline WarthogVlp32cPipelineParams apply_warthog_vlp32c_params_file(
   ParamsBinding b;
   bind_warthog_vlp32c_params(b, w);
   b.apply(file);
+  sync_sampler_speed(w.pipeline);
   b.validate(file);
   return w;
 }

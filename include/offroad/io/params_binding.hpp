@@ -51,8 +51,7 @@ class ParamsBinding {
     add_custom(
         section, key,
         [&field](const ParamsFile& f, const ParamsEntry& e) {
-          field = static_cast<int>(
-              f.get_integer(e, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+          field = static_cast<int>(f.get_integer(e, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
         },
         [&field] { return std::to_string(field); });
   }

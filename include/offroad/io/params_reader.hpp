@@ -46,8 +46,8 @@ struct ParamsSection {
 
 /// Whether a number may be infinite. NaN is never a valid setting.
 enum class ParamsNumber : std::uint8_t {
-  kFinite,       ///< only finite values
-  kInfAllowed,   ///< also inf / -inf (fields where infinity means "no limit" or "lethal")
+  kFinite,      ///< only finite values
+  kInfAllowed,  ///< also inf / -inf (fields where infinity means "no limit" or "lethal")
 };
 
 /// The parsed table of one parameter file.
@@ -80,14 +80,15 @@ class ParamsFile {
           throw ParseError(f.file_, n, "section name " + detail::quoted(name) + " is not made of [a-z0-9_]");
         }
         if (!trim(line.substr(close + 1)).empty()) {
-          throw ParseError(f.file_, n, "trailing characters " + detail::quoted(trim(line.substr(close + 1))) +
-                                           " after [" + std::string(name) + "]");
+          throw ParseError(f.file_, n,
+                           "trailing characters " + detail::quoted(trim(line.substr(close + 1))) + " after [" +
+                               std::string(name) + "]");
         }
         for (const ParamsSection& s : f.sections_) {
           if (s.name == name) {
-            throw ParseError(f.file_, n,
-                             "section [" + std::string(name) + "] given twice (first on line " +
-                                 std::to_string(s.line) + ")");
+            throw ParseError(
+                f.file_, n,
+                "section [" + std::string(name) + "] given twice (first on line " + std::to_string(s.line) + ")");
           }
         }
         current = f.sections_.size();
@@ -202,8 +203,8 @@ class ParamsFile {
   }
   static bool is_name(std::string_view s, bool key) {
     for (const char c : s) {
-      const bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-                      (key && ((c >= 'A' && c <= 'Z') || c == '.'));
+      const bool ok =
+          (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || (key && ((c >= 'A' && c <= 'Z') || c == '.'));
       if (!ok) return false;
     }
     return true;

@@ -24,10 +24,9 @@ inline void bind_pipeline_params(ParamsBinding& b, PipelineParams& p) {
   {
     AStarGridParams& a = p.astar;
     const std::string s = "astar";
-    b.add_enum(s, "heuristic", a.heuristic,
-               {{"euclidean", AStarHeuristic::Euclidean},
-                {"octile", AStarHeuristic::Octile},
-                {"zero", AStarHeuristic::Zero}});
+    b.add_enum(
+        s, "heuristic", a.heuristic,
+        {{"euclidean", AStarHeuristic::Euclidean}, {"octile", AStarHeuristic::Octile}, {"zero", AStarHeuristic::Zero}});
     b.add_enum(s, "corner_cutting", a.corner_cutting,
                {{"forbidden", CornerCutting::Forbidden}, {"allowed", CornerCutting::Allowed}});
     b.add(s, "distance_weight", a.distance_weight);
@@ -54,9 +53,9 @@ inline void bind_pipeline_params(ParamsBinding& b, PipelineParams& p) {
     b.add(s, "curvature_weight", a.curvature_weight);
     b.add(s, "distance_weight", a.distance_weight);
     b.add(s, "heading_weight", a.heading_weight);
-    b.add_enum(s, "heading_reference", a.heading_reference,
-               {{"path_tangent", HeadingReference::kPathTangent},
-                {"bearing_to_target", HeadingReference::kBearingToTarget}});
+    b.add_enum(
+        s, "heading_reference", a.heading_reference,
+        {{"path_tangent", HeadingReference::kPathTangent}, {"bearing_to_target", HeadingReference::kBearingToTarget}});
     b.add(s, "keep_best", a.keep_best);
     b.add(s, "outside_map_cost", a.outside_map_cost, kInf);
     b.add(s, "slow_down_fraction", a.slow_down_fraction);
@@ -163,13 +162,23 @@ inline void bind_pipeline_params(ParamsBinding& b, PipelineParams& p) {
           std::string out;
           for (int r = 0; r < 3; ++r) {
             for (int c = 0; c < 4; ++c) {
-              out += (out.empty() ? "" : (c == 0 ? "   " : " ")) + ParamsBinding::format(p.base_from_sensor.matrix()(r, c));
+              out += (out.empty() ? "" : (c == 0 ? "   " : " ")) +
+                     ParamsBinding::format(p.base_from_sensor.matrix()(r, c));
             }
           }
           return out;
         });
     // The whole PipelineParams, for the fields of [pipeline] (the sections above were checked first).
     b.add_check(s, [&p] { p.validate(); });
+  }
+}
+
+/// The pipeline runs the sampler at its own speed_mps (Pipeline overwrites sampler.speed_mps):
+/// make the copy in the Params agree, so that a file lowering sampler max_speed_mps together with
+/// the pipeline's speed_mps validates. An invalid speed_mps is left for validate() to name.
+inline void sync_sampler_speed(PipelineParams& p) {
+  if (std::isfinite(p.speed_mps) && p.speed_mps > 0.0 && p.speed_mps <= p.sampler.max_speed_mps) {
+    p.sampler.speed_mps = p.speed_mps;
   }
 }
 
@@ -180,6 +189,7 @@ inline PipelineParams apply_pipeline_params_file(const ParamsFile& file, const P
   ParamsBinding b;
   bind_pipeline_params(b, p);
   b.apply(file);
+  sync_sampler_speed(p);
   b.validate(file);
   return p;
 }
