@@ -913,22 +913,32 @@ class AStarGrid {
         }
       }
       const double fu = static_cast<double>(factor[u]);
+      // Passability of the four straight neighbours, loaded once: a diagonal move without corner
+      // cutting needs both straight neighbours it passes free (bits: +x, -x, +y, -y).
+      std::uint32_t straight_free = 0;
+      if constexpr (!kCornerCutting) {
+        straight_free = static_cast<std::uint32_t>(factor[u + 1] < kLethalCost) |
+                        static_cast<std::uint32_t>(factor[u - 1] < kLethalCost) << 1 |
+                        static_cast<std::uint32_t>(factor[u + pitch_] < kLethalCost) << 2 |
+                        static_cast<std::uint32_t>(factor[u - pitch_] < kLethalCost) << 3;
+      }
+      // For diagonal k (4-7), the straight-neighbour bits it passes: (+x|-x) and (+y|-y).
+      constexpr std::uint32_t kDiagNeed[8] = {0, 0, 0, 0, 0x1 | 0x4, 0x2 | 0x4, 0x1 | 0x8, 0x2 | 0x8};
       for (int k = 0; k < 8; ++k) {
         const std::uint32_t v = static_cast<std::uint32_t>(static_cast<std::int32_t>(u) + offset[k]);
+        if constexpr (!kCornerCutting) {
+          if (k >= 4 && (straight_free & kDiagNeed[k]) != kDiagNeed[k]) continue;
+        }
+        // Closed neighbours (half of them in a full expansion) are rejected before their cost.
+        Node& nv = nodes[v];
+        const std::uint32_t tv = nv.tag;
+        const bool seen = (tv >> 4) == gen;
+        if (seen && (tv & kClosed)) continue;
         const float fv = factor[v];
         if (!(fv < kLethalCost)) continue;
-        if constexpr (!kCornerCutting) {
-          if (k >= 4) {
-            if (!(factor[static_cast<std::int32_t>(u) + dx[k]] < kLethalCost) ||
-                !(factor[static_cast<std::int32_t>(u) + dy[k] * pitch] < kLethalCost)) {
-              continue;
-            }
-          }
-        }
-        Node& nv = nodes[v];
         const double g_new = gu + step[k] * (fu + static_cast<double>(fv));
-        if ((nv.tag >> 4) == gen) {
-          if ((nv.tag & kClosed) || !(g_new < nv.g)) continue;
+        if (seen) {
+          if (!(g_new < nv.g)) continue;
           if constexpr (kQueue == Queue::Bucket) bucket_unlink(live_[v]);
         }
         nv.g = g_new;
