@@ -398,7 +398,19 @@ class AStarGrid {
     std::memcpy(&max_factor_, &max_bits, sizeof max_factor_);
   }
 
-  bool free_at(std::uint32_t index) const { return factor_[index] < kLethalCost; }
+  /// A search marks a closed cell by flipping the sign of its factor (see run()); these read
+  /// through that mark. factor_abs() is the cell's factor, free_at() its passability.
+  static std::uint32_t bits_of(float f) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    return bits;
+  }
+  /// Free (finite factor), closed or not: +-inf and NaN of either sign are lethal.
+  static bool passable_bits(float f) { return (bits_of(f) & 0x7fffffffu) < 0x7f800000u; }
+  /// Free and not closed: a non-negative finite factor (the sign bit marks closed).
+  static bool open_bits(float f) { return bits_of(f) < 0x7f800000u; }
+  float factor_abs(std::uint32_t index) const { return std::fabs(factor_[index]); }
+  bool free_at(std::uint32_t index) const { return passable_bits(factor_[index]); }
 
   /// Nearest free cell (Euclidean, in cells) to (cx, cy) within squared radius max_d2; returns the
   /// squared distance (or -1 when none) and the cell through `found`.
@@ -812,15 +824,9 @@ class AStarGrid {
     const std::uint32_t gen = generation_;
     const std::uint32_t gen_tag = gen << 4;
     const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
-    // Moves 0-3 straight, 4-7 diagonal; for a diagonal, the two orthogonal moves it passes.
-    const std::int32_t dx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-    const std::int32_t dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-    std::int32_t offset[8];
-    for (int k = 0; k < 8; ++k) offset[k] = dy[k] * pitch + dx[k];
-    const double step[8] = {1.0, 1.0, 1.0, 1.0, kSqrt2, kSqrt2, kSqrt2, kSqrt2};
-
+    // Moves 0-3 straight, 4-7 diagonal (offsets in relax() below, and in extract_path()).
     Node* const nodes = nodes_.get();
-    const float* const factor = factor_.get();
+    float* const factor = factor_.get();
     const double inv_pitch = 1.0 / static_cast<double>(pitch_);
     const int gx = goal.x();
     const int gy = goal.y();
@@ -912,41 +918,53 @@ class AStarGrid {
           if (best_d2 <= stop_d2) break;
         }
       }
-      const double fu = static_cast<double>(factor[u]);
+      const float fu_f = factor[u];
+      const double fu = static_cast<double>(fu_f);
+      // Closing a cell flips the sign of its factor: one load and one unsigned compare per
+      // neighbour then reject closed, lethal (inf) and NaN cells alike, without touching the node.
+      factor[u] = -fu_f;
       // Passability of the four straight neighbours, loaded once: a diagonal move without corner
-      // cutting needs both straight neighbours it passes free (bits: +x, -x, +y, -y).
+      // cutting needs both straight neighbours it passes free, closed or not (bits: +x, -x, +y, -y).
       std::uint32_t straight_free = 0;
       if constexpr (!kCornerCutting) {
-        straight_free = static_cast<std::uint32_t>(factor[u + 1] < kLethalCost) |
-                        static_cast<std::uint32_t>(factor[u - 1] < kLethalCost) << 1 |
-                        static_cast<std::uint32_t>(factor[u + pitch_] < kLethalCost) << 2 |
-                        static_cast<std::uint32_t>(factor[u - pitch_] < kLethalCost) << 3;
+        straight_free = static_cast<std::uint32_t>(passable_bits(factor[u + 1])) |
+                        static_cast<std::uint32_t>(passable_bits(factor[u - 1])) << 1 |
+                        static_cast<std::uint32_t>(passable_bits(factor[u + pitch_])) << 2 |
+                        static_cast<std::uint32_t>(passable_bits(factor[u - pitch_])) << 3;
       }
-      // For diagonal k (4-7), the straight-neighbour bits it passes: (+x|-x) and (+y|-y).
-      constexpr std::uint32_t kDiagNeed[8] = {0, 0, 0, 0, 0x1 | 0x4, 0x2 | 0x4, 0x1 | 0x8, 0x2 | 0x8};
-      for (int k = 0; k < 8; ++k) {
-        const std::uint32_t v = static_cast<std::uint32_t>(static_cast<std::int32_t>(u) + offset[k]);
-        if constexpr (!kCornerCutting) {
-          if (k >= 4 && (straight_free & kDiagNeed[k]) != kDiagNeed[k]) continue;
+      // The eight moves unrolled with compile-time steps; for diagonal k (4-7), the straight-
+      // neighbour bits it passes: (+x|-x) and (+y|-y).
+      auto relax = [&](auto move) {
+        constexpr int k = decltype(move)::value;
+        constexpr std::int32_t kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+        constexpr std::int32_t kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+        constexpr std::uint32_t kDiagNeed[8] = {0, 0, 0, 0, 0x1 | 0x4, 0x2 | 0x4, 0x1 | 0x8, 0x2 | 0x8};
+        if constexpr (!kCornerCutting && k >= 4) {
+          if ((straight_free & kDiagNeed[k]) != kDiagNeed[k]) return;
         }
-        // Closed neighbours (half of them in a full expansion) are rejected before their cost.
-        Node& nv = nodes[v];
-        const std::uint32_t tv = nv.tag;
-        const bool seen = (tv >> 4) == gen;
-        if (seen && (tv & kClosed)) continue;
+        const std::uint32_t v = static_cast<std::uint32_t>(static_cast<std::int32_t>(u) + kDy[k] * pitch + kDx[k]);
         const float fv = factor[v];
-        if (!(fv < kLethalCost)) continue;
-        const double g_new = gu + step[k] * (fu + static_cast<double>(fv));
-        if (seen) {
-          if (!(g_new < nv.g)) continue;
+        if (!open_bits(fv)) return;  // closed, lethal or NaN
+        const double g_new = gu + (k >= 4 ? kSqrt2 : 1.0) * (fu + static_cast<double>(fv));
+        Node& nv = nodes[v];
+        if ((nv.tag >> 4) == gen) {
+          if (!(g_new < nv.g)) return;
           if constexpr (kQueue == Queue::Bucket) bucket_unlink(live_[v]);
         }
         nv.g = g_new;
         nv.tag = gen_tag | static_cast<std::uint32_t>(k);
         // f is summed in double and rounded once, so cells whose exact f ties (common with the
         // octile heuristic) get the same float key and take the LIFO fast path below.
-        push(static_cast<float>(g_new + heuristic<H>(x + dx[k], y + dy[k], gx, gy, hscale)), v);
-      }
+        push(static_cast<float>(g_new + heuristic<H>(x + kDx[k], y + kDy[k], gx, gy, hscale)), v);
+      };
+      relax(std::integral_constant<int, 0>{});
+      relax(std::integral_constant<int, 1>{});
+      relax(std::integral_constant<int, 2>{});
+      relax(std::integral_constant<int, 3>{});
+      relax(std::integral_constant<int, 4>{});
+      relax(std::integral_constant<int, 5>{});
+      relax(std::integral_constant<int, 6>{});
+      relax(std::integral_constant<int, 7>{});
     }
     outcome.end = best;
     outcome.expansions = expansions;
@@ -985,7 +1003,7 @@ class AStarGrid {
     int x = a.x();
     int y = a.y();
     auto ok = [&](int cx, int cy) {
-      const float f = factor_[index_of(cx, cy)];
+      const float f = factor_abs(index_of(cx, cy));
       return f < kLethalCost && f <= max_factor;
     };
     for (int ix = 0, iy = 0; ix < nx || iy < ny;) {
@@ -1018,10 +1036,10 @@ class AStarGrid {
     out.shortcut.push_back(out.points[0]);
     while (anchor + 1 < n) {
       std::size_t reach = anchor + 1;
-      float max_factor = std::max(factor_[index_of(cells[anchor].x(), cells[anchor].y())],
-                                  factor_[index_of(cells[reach].x(), cells[reach].y())]);
+      float max_factor = std::max(factor_abs(index_of(cells[anchor].x(), cells[anchor].y())),
+                                  factor_abs(index_of(cells[reach].x(), cells[reach].y())));
       for (std::size_t j = anchor + 2; j < n; ++j) {
-        const float candidate = std::max(max_factor, factor_[index_of(cells[j].x(), cells[j].y())]);
+        const float candidate = std::max(max_factor, factor_abs(index_of(cells[j].x(), cells[j].y())));
         if (!line_clear(cells[anchor], cells[j], candidate)) break;
         max_factor = candidate;
         reach = j;
