@@ -237,8 +237,12 @@ class AStarGrid {
     height_ = height;
     pitch_ = static_cast<std::uint32_t>(width) + 2;
     const std::size_t cells = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height) + 2);
-    nodes_.reset(new Node[cells]);
-    std::fill(nodes_.get(), nodes_.get() + cells, Node{0.0, 0u, 0u});
+    g_.reset(new double[cells]);
+    std::fill(g_.get(), g_.get() + cells, 0.0);
+    tag_.reset(new Tag[cells]);
+    std::fill(tag_.get(), tag_.get() + cells, Tag{0});
+    flood_mark_.reset(new std::uint32_t[cells]);
+    std::fill(flood_mark_.get(), flood_mark_.get() + cells, 0u);
     factor_.reset(new float[cells]);
     // The one-cell lethal border is what lets the inner loop skip bounds checks.
     std::fill(factor_.get(), factor_.get() + cells, kLethalCost);
@@ -310,21 +314,19 @@ class AStarGrid {
   }
 
  private:
-  /// Per-cell search state: 16 bytes, so a neighbour row is one or two cache lines.
-  struct Node {
-    double g;
-    /// generation << 4 | closed bit (8) | index of the move that reached the cell (0..7).
-    std::uint32_t tag;
-    /// Generation of the last unreachable-goal flood fill that marked the cell.
-    std::uint32_t flood;
-  };
   struct Entry {
     std::uint32_t key;  ///< bits of the float f = g + h
     std::uint32_t node;
   };
   static constexpr std::uint32_t kBuckets = 33;
-  static constexpr std::uint32_t kClosed = 8u;
-  static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1u;
+  /// A tag is generation << 3 | index of the move that reached the cell (0..7). One byte keeps
+  /// the tags of a 512 x 512 grid in 264 kB; the price is clearing them every 31 searches.
+  /// An enum rather than std::uint8_t: a store through an unsigned char may alias anything, which
+  /// made the compiler reload every member of the queue after each tag write.
+  enum class Tag : std::uint8_t {};
+  static std::uint32_t tag_generation(Tag t) { return static_cast<std::uint32_t>(t) >> 3; }
+  static std::uint32_t tag_move(Tag t) { return static_cast<std::uint32_t>(t) & 7u; }
+  static constexpr std::uint32_t kMaxGeneration = (1u << 5) - 1u;
   static constexpr double kSqrt2 = 1.4142135623730950488;
 
   static Eigen::Vector2i world_to_cell(const GridGeometry& g, const Eigen::Vector2d& p) {
@@ -512,7 +514,7 @@ class AStarGrid {
       return out.status;
     }
     out.status = outcome.status;
-    extract_path(outcome.end, geometry, out);
+    extract_path(outcome.end, outcome.end_g, geometry, out);
     return out.status;
   }
 
@@ -520,6 +522,8 @@ class AStarGrid {
     AStarStatus status;
     std::uint32_t end;
     std::size_t expansions;
+    /// g of `end` (the bucket queue keeps g in its entries, not in g_).
+    double end_g = 0.0;
   };
 
   enum class Queue : std::uint8_t { Radix, Binary, Bucket };
@@ -680,27 +684,33 @@ class AStarGrid {
     std::uint32_t next;
     /// Previous link, or kHead | ring index for the first link of a bucket.
     std::uint32_t prev;
+    /// g of the cell: while a cell is open its g lives only here (its decrease-key test reads the
+    /// entry it unlinks anyway), so a search on the bucket queue never touches the 8-byte-per-cell
+    /// g_ array; closed cells need no g (the path follows the tags, its cost is the last g).
+    double g;
   };
   static constexpr std::uint32_t kHead = 1u << 31;
   static constexpr std::uint32_t kRing = 1u << 16;
   static constexpr std::uint32_t kNil = std::numeric_limits<std::uint32_t>::max();
   static constexpr std::uint64_t kNoBucket = std::numeric_limits<std::uint64_t>::max();
 
-  std::uint64_t bucket_abs(std::uint32_t key) const {
-    float f;
-    std::memcpy(&f, &key, sizeof f);
-    return static_cast<std::uint64_t>(static_cast<double>(f) * bucket_inv_width_);
+  /// Absolute bucket of f, from the double f before its rounding to the float key (the same
+  /// order, one conversion less on the push path). f * bucket_inv_width_ stays far below 2^63 (see
+  /// search()), so the signed conversion, one instruction, is exact enough.
+  std::uint64_t bucket_abs(double f) const {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(f * bucket_inv_width_));
   }
   void bucket_clear() {
-    std::fill(ring_.get(), ring_.get() + kRing, kNil);
+    // The ring needs no clearing: a bucket's head is read only while its occupancy bit is set.
     std::fill(occupied_, occupied_ + kRing / 64, std::uint64_t{0});
     free_head_ = kNil;
     pool_used_ = 0;
     open_size_ = 0;
     current_bucket_ = kNoBucket;  // set by the first push
   }
-  void bucket_push(std::uint32_t key, std::uint32_t node) {
-    std::uint64_t a = bucket_abs(key);
+  void bucket_push(double f, std::uint32_t node, double g) {
+    const std::uint32_t key = key_of(static_cast<float>(f));
+    std::uint64_t a = bucket_abs(f);
     if (current_bucket_ == kNoBucket) {
       current_bucket_ = a;
     } else if (a < current_bucket_) {
@@ -715,11 +725,18 @@ class AStarGrid {
       slot = pool_used_++;
     }
     const std::uint32_t r = static_cast<std::uint32_t>(a) & (kRing - 1);
-    std::uint32_t& head = ring_[r];
-    links_[slot] = Link{key, node, head, kHead | r};
-    if (head != kNil) links_[head].prev = slot;
-    head = slot;
-    occupied_[r >> 6] |= std::uint64_t{1} << (r & 63u);
+    // Most buckets are empty: the occupancy bit (an 8 kB bitmap, cache-resident) saves loading
+    // the ring (256 kB) on most pushes; only the store remains.
+    std::uint64_t& word = occupied_[r >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (r & 63u);
+    std::uint32_t head = kNil;
+    if (word & bit) {
+      head = ring_[r];
+      links_[head].prev = slot;
+    }
+    links_[slot] = Link{key, node, head, kHead | r, g};
+    ring_[r] = slot;
+    word |= bit;
     live_[node] = slot;
     ++open_size_;
   }
@@ -740,11 +757,11 @@ class AStarGrid {
     free_head_ = slot;
     --open_size_;
   }
-  bool bucket_pop(Entry& out) {
+  bool bucket_pop(Entry& out, double& g) {
     if (open_size_ == 0) return false;
     std::uint32_t* ring = ring_.get();
     std::uint32_t r = static_cast<std::uint32_t>(current_bucket_) & (kRing - 1);
-    if (ring[r] == kNil) {
+    if (!(occupied_[r >> 6] >> (r & 63u) & 1u)) {
       // Skip empty buckets 64 at a time through the occupancy bitmap.
       std::uint32_t w = r >> 6;
       std::uint64_t bits = occupied_[w] & (~std::uint64_t{0} << (r & 63u));
@@ -766,6 +783,7 @@ class AStarGrid {
       }
     }
     out = Entry{best_key, links[best].node};
+    g = links[best].g;
     bucket_unlink(best);
     return true;
   }
@@ -780,14 +798,15 @@ class AStarGrid {
     const std::int32_t offset[8] = {1, -1, pitch, -pitch, pitch + 1, pitch - 1, -pitch + 1, -pitch - 1};
     const std::int32_t ox[8] = {1, -1, 0, 0, 1, -1, 1, -1};
     const std::int32_t oy[8] = {0, 0, pitch, -pitch, pitch, pitch, -pitch, -pitch};
-    Node* const nodes = nodes_.get();
+    const Tag* const tags = tag_.get();
+    std::uint32_t* const mark = flood_mark_.get();
     std::uint32_t* const queue = flood_.get();
     std::size_t head = 0;
     std::size_t tail = 0;
     const std::size_t cap = std::min(limit, static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
-    if ((nodes[goal_index].tag >> 4) == gen) return false;
+    if (tag_generation(tags[goal_index]) == gen) return false;
     queue[tail++] = goal_index;
-    nodes[goal_index].flood = gen;
+    mark[goal_index] = gen;
     while (head < tail) {
       const std::int32_t u = static_cast<std::int32_t>(queue[head++]);
       for (int k = 0; k < 8; ++k) {
@@ -799,10 +818,10 @@ class AStarGrid {
             continue;
           }
         }
-        if ((nodes[v].tag >> 4) == gen) return false;  // the search reached the goal's region
-        if (nodes[v].flood == gen) continue;
+        if (tag_generation(tags[v]) == gen) return false;  // the search reached the goal's region
+        if (mark[v] == gen) continue;
         if (tail == cap) return false;  // too large to settle cheaply
-        nodes[v].flood = gen;
+        mark[v] = gen;
         queue[tail++] = v;
       }
     }
@@ -813,19 +832,18 @@ class AStarGrid {
   SearchOutcome run(const Eigen::Vector2i& start, const Eigen::Vector2i& goal, double hscale, bool goal_lethal,
                     std::int64_t stop_d2) {
     if (generation_ >= kMaxGeneration) {
-      for (std::size_t i = 0, n = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height_) + 2); i < n;
-           ++i) {
-        nodes_[i].tag = 0;
-        nodes_[i].flood = 0;
-      }
+      const std::size_t n = static_cast<std::size_t>(pitch_) * (static_cast<std::size_t>(height_) + 2);
+      std::fill(tag_.get(), tag_.get() + n, Tag{0});
+      std::fill(flood_mark_.get(), flood_mark_.get() + n, 0u);
       generation_ = 0;
     }
     ++generation_;
     const std::uint32_t gen = generation_;
-    const std::uint32_t gen_tag = gen << 4;
+    const Tag gen_tag = static_cast<Tag>(gen << 3);
     const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
     // Moves 0-3 straight, 4-7 diagonal (offsets in relax() below, and in extract_path()).
-    Node* const nodes = nodes_.get();
+    double* const gs = g_.get();
+    Tag* const tags = tag_.get();
     float* const factor = factor_.get();
     const double inv_pitch = 1.0 / static_cast<double>(pitch_);
     const int gx = goal.x();
@@ -846,13 +864,15 @@ class AStarGrid {
     } else {
       bucket_clear();
     }
-    auto push = [this](float f, std::uint32_t node) {
+    auto push = [this](double f, std::uint32_t node, double g) {
       if constexpr (kQueue == Queue::Radix) {
-        queue_push(key_of(f), node);
+        (void)g;
+        queue_push(key_of(static_cast<float>(f)), node);
       } else if constexpr (kQueue == Queue::Binary) {
-        binary_push(key_of(f), node);
+        (void)g;
+        binary_push(key_of(static_cast<float>(f)), node);
       } else {
-        bucket_push(key_of(f), node);
+        bucket_push(f, node, g);
       }
     };
     bool stop_enabled = goal_lethal;
@@ -862,30 +882,32 @@ class AStarGrid {
     std::uint32_t best = start_index;
     std::size_t expansions = 0;
 
-    nodes[start_index] = Node{0.0, gen_tag, 0u};
-    push(static_cast<float>(heuristic<H>(start.x(), start.y(), gx, gy, hscale)), start_index);
+    gs[start_index] = 0.0;
+    tags[start_index] = gen_tag;
+    push(heuristic<H>(start.x(), start.y(), gx, gy, hscale), start_index, 0.0);
 
     for (;;) {
       Entry e;
+      double gu;
       if constexpr (kQueue == Queue::Radix) {
         if (!queue_pop(e)) break;
       } else if constexpr (kQueue == Queue::Binary) {
         if (!binary_pop(e)) break;
       } else {
-        if (!bucket_pop(e)) break;
+        if (!bucket_pop(e, gu)) break;
       }
       const std::uint32_t u = e.node;
-      Node& nu = nodes[u];
-      if (nu.tag & kClosed) continue;  // a stale duplicate: the cell was closed with a smaller f
+      if (!open_bits(factor[u])) continue;  // a stale duplicate: the cell was closed with a smaller f
+      if constexpr (kQueue != Queue::Bucket) gu = gs[u];
       if (budget != 0 && expansions == budget) {
         outcome.status = AStarStatus::BudgetExhausted;
         break;
       }
-      nu.tag |= kClosed;
       ++expansions;
       if (u == goal_index) {
         outcome.status = AStarStatus::Reached;
         best = u;
+        best_g = gu;
         break;
       }
       // u / pitch without the integer division's latency on the pop-to-push dependency chain:
@@ -896,7 +918,6 @@ class AStarGrid {
       const std::int32_t ux = static_cast<std::int32_t>(u) - uy * pitch;
       const std::int32_t x = ux - 1;
       const std::int32_t y = uy - 1;
-      const double gu = nu.g;
       {
         const std::int64_t d2 =
             static_cast<std::int64_t>(x - gx) * (x - gx) + static_cast<std::int64_t>(y - gy) * (y - gy);
@@ -912,7 +933,7 @@ class AStarGrid {
         // region. Stop once a settled cell is that close (perhaps right now).
         Eigen::Vector2i unused;
         stop_d2 = nearest_free_if(gx, gy, 1e300, unused,
-                                  [&](std::uint32_t i) { return free_at(i) && nodes[i].flood != gen; });
+                                  [&](std::uint32_t i) { return free_at(i) && flood_mark_[i] != gen; });
         if (stop_d2 >= 0) {
           stop_enabled = true;
           if (best_d2 <= stop_d2) break;
@@ -946,16 +967,20 @@ class AStarGrid {
         const float fv = factor[v];
         if (!open_bits(fv)) return;  // closed, lethal or NaN
         const double g_new = gu + (k >= 4 ? kSqrt2 : 1.0) * (fu + static_cast<double>(fv));
-        Node& nv = nodes[v];
-        if ((nv.tag >> 4) == gen) {
-          if (!(g_new < nv.g)) return;
-          if constexpr (kQueue == Queue::Bucket) bucket_unlink(live_[v]);
+        if (tag_generation(tags[v]) == gen) {  // open: closed cells were rejected above
+          if constexpr (kQueue == Queue::Bucket) {
+            const std::uint32_t slot = live_[v];
+            if (!(g_new < links_[slot].g)) return;
+            bucket_unlink(slot);
+          } else {
+            if (!(g_new < gs[v])) return;
+          }
         }
-        nv.g = g_new;
-        nv.tag = gen_tag | static_cast<std::uint32_t>(k);
+        if constexpr (kQueue != Queue::Bucket) gs[v] = g_new;
+        tags[v] = static_cast<Tag>(static_cast<std::uint32_t>(gen_tag) | k);
         // f is summed in double and rounded once, so cells whose exact f ties (common with the
         // octile heuristic) get the same float key and take the LIFO fast path below.
-        push(static_cast<float>(g_new + heuristic<H>(x + kDx[k], y + kDy[k], gx, gy, hscale)), v);
+        push(g_new + heuristic<H>(x + kDx[k], y + kDy[k], gx, gy, hscale), v, g_new);
       };
       relax(std::integral_constant<int, 0>{});
       relax(std::integral_constant<int, 1>{});
@@ -967,6 +992,7 @@ class AStarGrid {
       relax(std::integral_constant<int, 7>{});
     }
     outcome.end = best;
+    outcome.end_g = best_g;
     outcome.expansions = expansions;
     return outcome;
   }
@@ -976,16 +1002,16 @@ class AStarGrid {
     return {static_cast<int>(index - row * pitch_) - 1, static_cast<int>(row) - 1};
   }
 
-  void extract_path(std::uint32_t end, const GridGeometry& geometry, AStarResult& out) {
+  void extract_path(std::uint32_t end, double end_g, const GridGeometry& geometry, AStarResult& out) {
     const std::int32_t pitch = static_cast<std::int32_t>(pitch_);
     const std::int32_t offset[8] = {1, -1, pitch, -pitch, pitch + 1, pitch - 1, -pitch + 1, -pitch - 1};
     const std::uint32_t start_index = index_of(out.start_cell.x(), out.start_cell.y());
     out.end_cell = cell_of_index(end);
-    out.cost = end == start_index ? 0.0 : nodes_[end].g;
+    out.cost = end == start_index ? 0.0 : end_g;
     for (std::uint32_t p = end;;) {
       out.cells.push_back(cell_of_index(p));
       if (p == start_index) break;
-      p = static_cast<std::uint32_t>(static_cast<std::int32_t>(p) - offset[nodes_[p].tag & 7u]);
+      p = static_cast<std::uint32_t>(static_cast<std::int32_t>(p) - offset[tag_move(tag_[p])]);
     }
     std::reverse(out.cells.begin(), out.cells.end());
     for (const Eigen::Vector2i& c : out.cells) out.points.push_back(geometry.cell_center(c.x(), c.y()));
@@ -1054,7 +1080,13 @@ class AStarGrid {
   int height_ = -1;
   std::uint32_t pitch_ = 0;
   std::uint32_t generation_ = 0;
-  std::unique_ptr<Node[]> nodes_;
+  /// Per-cell search state as separate arrays (structure of arrays): the neighbour test reads the
+  /// factor (closed, lethal) first, then the tag (seen in this generation), then g; a search that
+  /// reads less touches fewer bytes per cell than a 16-byte node.
+  std::unique_ptr<double[]> g_;
+  std::unique_ptr<Tag[]> tag_;
+  /// Generation of the last unreachable-goal flood fill that marked the cell.
+  std::unique_ptr<std::uint32_t[]> flood_mark_;
   std::unique_ptr<float[]> factor_;
   std::vector<Entry> buckets_[kBuckets];
   std::uint64_t nonempty_ = 0;
