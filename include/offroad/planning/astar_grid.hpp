@@ -255,7 +255,9 @@ class AStarGrid {
     heap_.reset(new Entry[queue_capacity]);
     flood_.reset(new std::uint32_t[static_cast<std::size_t>(width) * static_cast<std::size_t>(height) + 1]);
     stack_.reset(new Entry[queue_capacity]);
-    links_.reset(new Link[queue_capacity]);
+    // A cell has at most one bucket entry (decrease-key unlinks the old one) and freed slots are
+    // reused, so one slot per cell bounds the pool.
+    links_.reset(new Link[cells]);
     live_.reset(new std::uint32_t[cells]);
     ring_.reset(new std::uint32_t[kRing]);
     generation_ = 0;
@@ -942,7 +944,7 @@ class AStarGrid {
       const float fu_f = factor[u];
       const double fu = static_cast<double>(fu_f);
       // Closing a cell flips the sign of its factor: one load and one unsigned compare per
-      // neighbour then reject closed, lethal (inf) and NaN cells alike, without touching the node.
+      // neighbour then reject closed, lethal (inf) and NaN cells alike, before the tag or g.
       factor[u] = -fu_f;
       // Passability of the four straight neighbours, loaded once: a diagonal move without corner
       // cutting needs both straight neighbours it passes free, closed or not (bits: +x, -x, +y, -y).
@@ -1081,8 +1083,9 @@ class AStarGrid {
   std::uint32_t pitch_ = 0;
   std::uint32_t generation_ = 0;
   /// Per-cell search state as separate arrays (structure of arrays): the neighbour test reads the
-  /// factor (closed, lethal) first, then the tag (seen in this generation), then g; a search that
-  /// reads less touches fewer bytes per cell than a 16-byte node.
+  /// factor (closed, lethal) first, then the one-byte tag (seen in this generation), then g only
+  /// for a seen cell, so it touches a few bytes per cell instead of a 16-byte node. g_ serves the
+  /// radix and binary queues; the bucket queue keeps g in its entries and never touches g_.
   std::unique_ptr<double[]> g_;
   std::unique_ptr<Tag[]> tag_;
   /// Generation of the last unreachable-goal flood fill that marked the cell.
