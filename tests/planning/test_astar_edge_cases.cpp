@@ -472,6 +472,72 @@ TEST(AStarGridEdgeCases, ManyGenerationsStayCorrect) {
   }
 }
 
+TEST(AStarGridEdgeCases, ManyGenerationsOnAGradedMapStayCorrect) {
+  // Graded costs take the bucket queue, whose search marks closed cells in the factor grid and
+  // keeps g in its entries; one-byte tags are cleared every 31 searches. Hundreds of searches on one
+  // instance, reachable and sealed-off goals, must keep matching the reference, and the shortcut
+  // (which reads the factor grid after the search) must stay off lethal cells.
+  const std::uint64_t seed = 4242;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> cost(0.0f, 2.0f);
+  World world(24, 20, 0.5);
+  for (int y = 0; y < 20; ++y) {
+    for (int x = 0; x < 24; ++x) world.costs(y, x) = cost(rng);
+  }
+  for (int i = 0; i < 70; ++i) world.block(static_cast<int>(rng() % 24), static_cast<int>(rng() % 20));
+  // A sealed pocket around (20, 15): its cells are unreachable from outside.
+  for (int y = 13; y <= 17; ++y) {
+    for (int x = 18; x <= 22; ++x) {
+      if (std::max(std::abs(x - 20), std::abs(y - 15)) == 2) world.block(x, y);
+    }
+  }
+  world.costs(15, 20) = 0.5f;
+  const auto ref = world.reference();
+  offroad::AStarGridParams params;
+  params.shortcut = true;
+  params.unreachable_probe_cells = 16;
+  offroad::AStarGrid astar(params);
+  offroad::AStarResult result;
+  int reached = 0;
+  int closest = 0;
+  for (int i = 0; i < 300; ++i) {
+    Eigen::Vector2i s{static_cast<int>(rng() % 24), static_cast<int>(rng() % 20)};
+    Eigen::Vector2i g{static_cast<int>(rng() % 24), static_cast<int>(rng() % 20)};
+    if (i % 5 == 0) g = {20, 15};
+    if (!ref.free(s.x(), s.y()) || !ref.free(g.x(), g.y()) ||
+        (s.x() >= 18 && s.x() <= 22 && s.y() >= 13 && s.y() <= 17)) {
+      continue;
+    }
+    astar.plan(world.view(), s, g, result);
+    const double expected = ref.dijkstra(s.x(), s.y())[static_cast<std::size_t>(g.y() * 24 + g.x())];
+    if (expected < offroad::test::RefGrid::kInf) {
+      ASSERT_EQ(result.status, AStarStatus::Reached) << "search " << i;
+      ASSERT_NEAR(result.cost, expected, 1e-6 * std::max(1.0, expected)) << "search " << i;
+      ++reached;
+    } else {
+      ASSERT_EQ(result.status, AStarStatus::ReachedClosest) << "search " << i;
+      const auto [best_d2, best_cost] = closest_reachable(ref, s, g);
+      ASSERT_EQ(d2(result.end_cell, g), best_d2) << "search " << i;
+      ASSERT_NEAR(result.cost, best_cost, 1e-6 * std::max(1.0, best_cost)) << "search " << i;
+      ++closest;
+    }
+    ASSERT_NEAR(ref.check_path(result.cells, s, result.end_cell), result.cost, 1e-6 * std::max(1.0, result.cost));
+    ASSERT_GE(result.shortcut.size(), 1u);
+    EXPECT_EQ(result.shortcut.front(), result.points.front());
+    EXPECT_EQ(result.shortcut.back(), result.points.back());
+    for (std::size_t k = 1; k < result.shortcut.size(); ++k) {
+      for (int t = 0; t <= 50; ++t) {
+        const Eigen::Vector2d p = result.shortcut[k - 1] + (result.shortcut[k] - result.shortcut[k - 1]) * (t / 50.0);
+        const Eigen::Vector2i c = world.geometry.cell_of(p.x(), p.y());
+        ASSERT_FALSE(offroad::is_lethal(world.costs(c.y(), c.x()))) << "search " << i << " segment " << k;
+      }
+    }
+  }
+  EXPECT_GT(reached, 100);
+  EXPECT_GT(closest, 20);
+}
+
 TEST(AStarGridParams, ValidateNamesTheField) {
   auto field_of = [](offroad::AStarGridParams p) {
     try {
