@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -272,6 +273,38 @@ TEST(TerrainMapper, NonFinitePoseChangesNothing) {
   EXPECT_TRUE(mapper.height_filled().isNaN().all());
 }
 
+/// Every layer a TerrainMapper publishes, copied, and compared bit for bit (NaN payloads included).
+struct Snapshot {
+  std::vector<GridArray<float>> floats;
+  GridArray<std::uint8_t> mask;
+  GridGeometry geometry;
+};
+
+Snapshot snapshot(const TerrainMapper<>& m) {
+  Snapshot s;
+  s.floats = {m.fused().max_height_m, m.fused().min_height_m, m.fused().certainty, m.fused().obstacle,
+              m.height_filled(),      m.certainty_filled(),   m.slope(),           m.gradient_x(),
+              m.gradient_y(),         m.step_height(),        m.cost()};
+  s.mask = m.obstacle_mask();
+  s.geometry = m.geometry();
+  return s;
+}
+
+template <typename T>
+bool same_bits(const GridArray<T>& a, const GridArray<T>& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(T)) == 0;
+}
+
+void expect_same(const Snapshot& a, const Snapshot& b, const char* what) {
+  ASSERT_EQ(a.floats.size(), b.floats.size());
+  for (std::size_t k = 0; k < a.floats.size(); ++k) EXPECT_TRUE(same_bits(a.floats[k], b.floats[k])) << what << ", layer " << k;
+  EXPECT_TRUE(same_bits(a.mask, b.mask)) << what;
+  EXPECT_EQ(a.geometry.origin_gx, b.geometry.origin_gx) << what;
+  EXPECT_EQ(a.geometry.origin_gy, b.geometry.origin_gy) << what;
+  EXPECT_EQ(a.geometry.width, b.geometry.width) << what;
+}
+
 /// A pose jump longer than the map (12.8 m here, the jump 1 km): every cell is cleared, the map is
 /// unknown except for what the new scan sees; an absurd pose (1e30 m) is rejected, nothing changes.
 TEST(TerrainMapper, PoseJumpLargerThanTheMapClearsEverything) {
@@ -287,17 +320,17 @@ TEST(TerrainMapper, PoseJumpLargerThanTheMapClearsEverything) {
   for (int k = 0; k < 3; ++k) mapper.update(points, sensor_pose(0.1f * static_cast<float>(k), 0, 1));
   ASSERT_GT((mapper.fused().certainty > 0.0f).count(), 500);
 
-  const std::vector<Eigen::Vector3f> none;
-  const TerrainMapperStats& jump = mapper.update(none, sensor_pose(1000.0f, -1000.0f, 1));
-  EXPECT_TRUE(jump.pose_valid);
-  EXPECT_TRUE((mapper.fused().certainty == 0.0f).all());
-  EXPECT_TRUE(mapper.fused().max_height_m.isNaN().all());
-  EXPECT_TRUE(mapper.height_filled().isNaN().all());
-  EXPECT_TRUE((mapper.cost() == p.cost.unknown_cost).all());
-  EXPECT_EQ(mapper.geometry().origin_gx, static_cast<std::int64_t>(std::floor(1000.0 / 0.2)) - 32);
-
-  // A scan after the jump sees only itself: the observed cells are exactly the new scan's.
+  // A scan after the jump sees only itself: the observed cells are exactly the new scan's, with the
+  // heights a fresh mapper given only that scan has (the certainty differs: the ring still counts
+  // the weights of the three cleared scans).
   const TerrainMapperStats& after = mapper.update(points, sensor_pose(1000.0f, -1000.0f, 1));
+  EXPECT_TRUE(after.pose_valid);
+  EXPECT_EQ(mapper.geometry().origin_gx, static_cast<std::int64_t>(std::floor(1000.0 / 0.2)) - 32);
+  TerrainMapper<> fresh(p);
+  fresh.update(points, sensor_pose(1000.0f, -1000.0f, 1));
+  EXPECT_TRUE(same_bits(fresh.fused().max_height_m, mapper.fused().max_height_m));
+  EXPECT_TRUE(same_bits(fresh.fused().min_height_m, mapper.fused().min_height_m));
+  EXPECT_TRUE(((fresh.fused().certainty > 0.0f) == (mapper.fused().certainty > 0.0f)).all());
   EXPECT_EQ((mapper.fused().certainty > 0.0f).count(), static_cast<Eigen::Index>(after.scan.cells_observed));
   EXPECT_TRUE((mapper.fused().max_height_m.isNaN() == (mapper.fused().certainty == 0.0f)).all());
 
@@ -308,39 +341,61 @@ TEST(TerrainMapper, PoseJumpLargerThanTheMapClearsEverything) {
   EXPECT_TRUE((mapper.cost() == before).all());
 }
 
-/// An empty scan is a scan that observed nothing: it enters the ring like any other. Heights of
-/// cells seen before stay; their certainty drops by the weights; with n = 1 the map is unknown.
-TEST(TerrainMapper, EmptyScanAgesTheRingAndKeepsHeights) {
+/// A scan without data (issue #10: "empty scan -> no change"): an empty scan, and scans whose every
+/// point is rejected (NaN / Inf, all-zero "no return", beyond the ROI radius), at the same pose and
+/// at a moved one, change no layer, bit for bit, do not move the ROI and do not age the ring: the
+/// next real scan gives exactly what it gives without them.
+TEST(TerrainMapper, ScanWithoutDataChangesNothing) {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<Eigen::Vector3f> points;
+  for (int i = -10; i <= 10; ++i) {
+    for (int j = -3; j <= 3; ++j)
+      points.emplace_back(0.2f * static_cast<float>(i) + 0.1f, 0.2f * static_cast<float>(j) + 0.1f,
+                          -1.0f + 0.05f * static_cast<float>(i));
+  }
+  points.emplace_back(0.5f, 0.5f, 0.0f);  // a 1 m step: an obstacle cell, so the cost has structure
+  const std::vector<Eigen::Vector3f> none;
+  const std::vector<Eigen::Vector3f> invalid{{kNaNf, 0.0f, -1.0f}, {1.0f, inf, -1.0f}, {0.0f, 0.0f, 0.0f}};
+  const std::vector<Eigen::Vector3f> far_away{{40.0f, 0.0f, -1.0f}, {0.0f, -30.0f, -1.0f}};  // > 25 m
   for (const int n : {1, 2}) {
     TerrainMapperParams p;
     p.grid.size_cells = 64;
     p.scans = n;
     TerrainMapper<> mapper(p);
-    std::vector<Eigen::Vector3f> points;
-    for (int i = -10; i <= 10; ++i) points.emplace_back(0.2f * static_cast<float>(i) + 0.1f, 0.1f, -1.0f);
+    TerrainMapper<> reference(p);  // never sees the scans without data
     mapper.update(points, sensor_pose(0, 0, 1));
-    const GridArray<float> height = mapper.fused().max_height_m;
-    const GridArray<float> certainty = mapper.fused().certainty;
-    ASSERT_EQ((certainty == 1.0f).count(), 21);
-    const std::vector<Eigen::Vector3f> none;
-    const TerrainMapperStats& s = mapper.update(none, sensor_pose(0, 0, 1));
-    EXPECT_TRUE(s.pose_valid);
-    EXPECT_EQ(s.scan.points_in, 0u);
-    EXPECT_EQ(s.scan.cells_observed, 0u);
-    if (n == 1) {
-      EXPECT_TRUE((mapper.fused().certainty == 0.0f).all());
-      EXPECT_TRUE(mapper.fused().max_height_m.isNaN().all());
-    } else {
-      // Weights: the empty scan 2/2, the old one 1/2, so certainty = (1/2) / (3/2) = 1/3.
-      for (Eigen::Index i = 0; i < height.size(); ++i) {
-        if (certainty(i) == 1.0f) {
-          EXPECT_EQ(mapper.fused().max_height_m(i), height(i));
-          EXPECT_NEAR(mapper.fused().certainty(i), 1.0f / 3.0f, 1e-6f);
-        } else {
-          EXPECT_EQ(mapper.fused().certainty(i), 0.0f);
-        }
-      }
+    reference.update(points, sensor_pose(0, 0, 1));
+    ASSERT_EQ((mapper.fused().certainty == 1.0f).count(), 21 * 7);
+    ASSERT_GT((mapper.cost() >= p.cost.obstacle_cost).count(), 0);
+    const Snapshot before = snapshot(mapper);
+    const TerrainMapperStats fill_and_cost = mapper.stats();
+
+    struct Case {
+      const std::vector<Eigen::Vector3f>* points;
+      float x;
+      std::size_t invalid, outside;
+      const char* what;
+    };
+    for (const Case& c : {Case{&none, 0.0f, 0, 0, "empty scan"}, Case{&none, 3.0f, 0, 0, "empty scan, moved pose"},
+                          Case{&invalid, 0.0f, 3, 0, "NaN / Inf / all-zero points"},
+                          Case{&far_away, 1.0f, 0, 2, "points beyond the ROI radius"}}) {
+      const TerrainMapperStats& s = mapper.update(*c.points, sensor_pose(c.x, 0, 1));
+      EXPECT_TRUE(s.pose_valid) << c.what;
+      EXPECT_FALSE(s.updated) << c.what;
+      EXPECT_FALSE(s.push.accepted) << c.what;
+      EXPECT_EQ(s.scan.points_in, c.points->size()) << c.what;
+      EXPECT_EQ(s.scan.points_invalid, c.invalid) << c.what;
+      EXPECT_EQ(s.scan.points_outside_roi, c.outside) << c.what;
+      EXPECT_EQ(s.scan.cells_observed, 0u) << c.what;
+      EXPECT_EQ(s.fill.observed, fill_and_cost.fill.observed) << c.what;
+      EXPECT_EQ(s.cost.lethal, fill_and_cost.cost.lethal) << c.what;
+      expect_same(before, snapshot(mapper), c.what);
     }
+    // Not aged: the next scan with data gives what it gives in a mapper that never saw the others.
+    const TerrainMapperStats& s = mapper.update(points, sensor_pose(0.3f, 0, 1));
+    EXPECT_TRUE(s.updated);
+    reference.update(points, sensor_pose(0.3f, 0, 1));
+    expect_same(snapshot(reference), snapshot(mapper), "the scan after");
   }
 }
 

@@ -74,6 +74,10 @@ struct TerrainMapperStats {
   NormalizedConvolutionStats fill{};  ///< hole filling of the fused max height
   CostMapStats cost{};                ///< cost composition + inflation
   bool pose_valid = true;             ///< false: non-finite or absurd pose, nothing changed
+  /// false: this update() changed nothing, because the pose was rejected (pose_valid = false) or
+  /// the scan held no usable point (empty, or every point rejected: `scan` says why). `push` is
+  /// then empty, and `fill` and `cost` still describe the published layers.
+  bool updated = true;
 };
 
 /// The mapping half, one update() per scan (see the file comment).
@@ -116,24 +120,37 @@ class TerrainMapper {
   /// One scan: rasterize `points` (sensor frame, any layout core/point_access.hpp accepts) with
   /// the full 3D `sensor_to_world` pose, move the ROI to the sensor's x, y, push into the ring,
   /// fuse centred on the sensor's x, y, fill holes, gradient, cost + inflation. No allocation.
-  /// A non-finite or absurdly far pose changes nothing (stats().pose_valid = false).
+  ///
+  /// "No data" changes nothing: a non-finite or absurdly far pose (stats().pose_valid = false),
+  /// and a scan that observes no cell — an empty scan, or one whose every point is rejected (NaN,
+  /// Inf, all-zero "no return", beyond the ROI radius) — leave the ring, the ROI and every layer
+  /// exactly as they were (stats().updated = false; stats().scan counts the points). In
+  /// particular a sensor drop-out does not age the ring: the scans fused before it keep their
+  /// weights, instead of losing certainty to scans that saw nothing.
   template <typename Points>
   const TerrainMapperStats& update(const Points& points, const Eigen::Isometry3f& sensor_to_world) {
-    stats_ = TerrainMapperStats{};
+    stats_.push = PushStats{};
+    stats_.updated = false;
     const Eigen::Vector3f t = sensor_to_world.translation();
     const double x = static_cast<double>(t.x());
     const double y = static_cast<double>(t.y());
     if (!sensor_to_world.linear().allFinite() || !t.allFinite() || !ring_.index().accepts(x) ||
         !ring_.index().accepts(y)) {
       stats_.pose_valid = false;
+      stats_.scan = ScanStats{};
       stats_.scan.pose_valid = false;
       stats_.scan.points_in = point_count(points);
       stats_.scan.points_rejected = stats_.scan.points_in;
       stats_.scan.points_invalid = stats_.scan.points_in;
       return stats_;
     }
-    ring_.move_roi_to(x, y);
+    stats_.pose_valid = true;
+    // The scan layers are the mapper's scratch (centred on the sensor, independent of the ring's
+    // ROI), so rasterizing first lets a scan without data leave the ring untouched.
     stats_.scan = rasterizer_.rasterize(points, sensor_to_world, scan_);
+    if (stats_.scan.cells_observed == 0) return stats_;
+    stats_.updated = true;
+    ring_.move_roi_to(x, y);
     stats_.push = ring_.push(scan_);
     process();
     return stats_;
