@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <string>
@@ -146,6 +147,97 @@ TYPED_TEST(GradientTest, MatchesNaiveReferenceNextToUnknownCells) {
   EXPECT_EQ(known, expected_known);
   EXPECT_GT(one_sided, 50) << "the map must exercise one-sided differences";
   EXPECT_GT(isolated, 5) << "and cells with no known neighbour";
+}
+
+// A map the size of the vector paths: smooth terrain with scattered NaN / Inf cells, an unknown
+// block and an unknown row; widths not a multiple of 4, so every kind of block and tail occurs.
+template <typename Scalar>
+GridArray<Scalar> mostly_known_map(int rows, int cols, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  GridArray<Scalar> h(rows, cols);
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const double u = uni(rng);
+      h(y, x) = u < 0.02    ? std::numeric_limits<Scalar>::quiet_NaN()
+                : u < 0.025 ? std::numeric_limits<Scalar>::infinity()
+                            : static_cast<Scalar>(std::sin(0.1 * x) + 0.03 * y + 0.01 * uni(rng));
+    }
+  }
+  for (int y = 20; y < 31; ++y)
+    for (int x = 40; x < 57; ++x) h(y, x) = std::numeric_limits<Scalar>::quiet_NaN();
+  for (int x = 0; x < cols; ++x) h(45, x) = std::numeric_limits<Scalar>::quiet_NaN();
+  return h;
+}
+
+TYPED_TEST(GradientTest, LargeMapWithUnknownRegionsMatchesNaive) {
+  using Scalar = TypeParam;
+  const unsigned seed = 31337;
+  OFFROAD_PRINT_SEED(seed);
+  const double res = 0.2;
+  const int rows = 67, cols = 131;
+  const GridArray<Scalar> h = mostly_known_map<Scalar>(rows, cols, seed);
+  Gradient<Scalar> grad(GradientParams{res}, cols, rows);
+  GridArray<Scalar> s, gx, gy;
+  const long known = grad.compute(h, s, gx, gy);
+  long expected_known = 0;
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const double ex = naive_axis(h, y, x, 0, 1, res), ey = naive_axis(h, y, x, 1, 0, res);
+      ASSERT_EQ(std::isnan(gx(y, x)), std::isnan(ex)) << y << "," << x;
+      ASSERT_EQ(std::isnan(gy(y, x)), std::isnan(ey)) << y << "," << x;
+      if (!std::isnan(ex)) {
+        ASSERT_NEAR(gx(y, x), ex, tolerance<Scalar>() * 100) << y << "," << x;
+      }
+      if (!std::isnan(ey)) {
+        ASSERT_NEAR(gy(y, x), ey, tolerance<Scalar>() * 100) << y << "," << x;
+      }
+      if (!std::isnan(ex) && !std::isnan(ey)) {
+        ++expected_known;
+        ASSERT_NEAR(s(y, x), std::hypot(ex, ey), tolerance<Scalar>() * 100) << y << "," << x;
+      } else {
+        ASSERT_TRUE(std::isnan(s(y, x))) << y << "," << x;
+      }
+    }
+  }
+  EXPECT_EQ(known, expected_known);
+  EXPECT_GT(known, rows * cols * 3 / 4);
+}
+
+// compute() on a region equals compute() on a grid that is unknown outside it, bit for bit, and
+// leaves the cells outside the region alone.
+TYPED_TEST(GradientTest, RegionEqualsWholeGridUnknownOutside) {
+  using Scalar = TypeParam;
+  const unsigned seed = 2718;
+  OFFROAD_PRINT_SEED(seed);
+  const int rows = 67, cols = 131;
+  const GridArray<Scalar> h = mostly_known_map<Scalar>(rows, cols, seed);
+  Gradient<Scalar> grad(GradientParams{0.2}, cols, rows);
+  for (const offroad::CellRect r : {offroad::CellRect{13, 5, 118, 60}, offroad::CellRect{0, 0, cols, 1},
+                                    offroad::CellRect{1, 2, 6, 67}, offroad::CellRect{-5, -5, 200, 200}}) {
+    GridArray<Scalar> masked = GridArray<Scalar>::Constant(rows, cols, std::numeric_limits<Scalar>::quiet_NaN());
+    const offroad::CellRect c = r.clipped(cols, rows);
+    masked.block(c.y0, c.x0, c.height(), c.width()) = h.block(c.y0, c.x0, c.height(), c.width());
+    GridArray<Scalar> s0, x0, y0;
+    const long known0 = grad.compute(masked, s0, x0, y0);
+    const Scalar sentinel = Scalar(12345);
+    GridArray<Scalar> s1 = GridArray<Scalar>::Constant(rows, cols, sentinel), x1 = s1, y1 = s1;
+    const long known1 = grad.compute(h, s1, x1, y1, r);
+    EXPECT_EQ(known0, known1);
+    for (int y = 0; y < rows; ++y) {
+      for (int x = 0; x < cols; ++x) {
+        if (c.contains(x, y)) {
+          ASSERT_EQ(std::memcmp(&s0(y, x), &s1(y, x), sizeof(Scalar)), 0) << y << "," << x;
+          ASSERT_EQ(std::memcmp(&x0(y, x), &x1(y, x), sizeof(Scalar)), 0) << y << "," << x;
+          ASSERT_EQ(std::memcmp(&y0(y, x), &y1(y, x), sizeof(Scalar)), 0) << y << "," << x;
+        } else {
+          ASSERT_EQ(s1(y, x), sentinel);
+          ASSERT_EQ(x1(y, x), sentinel);
+          ASSERT_EQ(y1(y, x), sentinel);
+        }
+      }
+    }
+  }
 }
 
 TEST(GradientParams, ValidateNamesTheField) {

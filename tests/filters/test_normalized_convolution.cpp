@@ -308,6 +308,106 @@ TYPED_TEST(NormalizedConvolutionTest, InPlaceEqualsOutOfPlace) {
   }
 }
 
+// apply() with a support rectangle (the cells with weight) equals apply() on the whole grid, bit
+// for bit, in the cells it writes (the support grown by the radius), and writes nothing else; at
+// radii with compile-time taps (3) and without (7), on widths that are not a multiple of 8.
+TYPED_TEST(NormalizedConvolutionTest, SupportRegionEqualsWholeGrid) {
+  using Scalar = TypeParam;
+  const unsigned seed = 1618;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int rows = 57, cols = 83;
+  const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+  for (const int radius : {3, 7}) {
+    for (const offroad::CellRect support : {offroad::CellRect{11, 9, 60, 40}, offroad::CellRect{0, 30, 83, 57},
+                                            offroad::CellRect{40, 0, 41, 1}}) {
+      GridArray<Scalar> h(rows, cols), c(rows, cols);
+      for (int y = 0; y < rows; ++y) {
+        for (int x = 0; x < cols; ++x) {
+          const bool inside = support.contains(x, y);
+          const bool known = inside && uni(rng) < 0.6;
+          // Outside the support: no weight, but any height (the rule ignores it).
+          h(y, x) = known || uni(rng) < 0.5 ? static_cast<Scalar>(4.0 * uni(rng)) : nan;
+          c(y, x) = known ? static_cast<Scalar>(uni(rng) < 0.5 ? 1.0 : uni(rng)) : Scalar(0);
+        }
+      }
+      NormalizedConvolutionParams p;
+      p.radius_cells = radius;
+      p.sigma_cells = 0.5 * radius;
+      p.min_support = 0.05;
+      NormalizedConvolution<Scalar> nc(p, cols, rows);
+      GridArray<Scalar> hf, cf;
+      const auto full = nc.apply(h, c, hf, cf);
+      const Scalar sentinel = Scalar(-777);
+      GridArray<Scalar> hr = GridArray<Scalar>::Constant(rows, cols, sentinel), cr = hr;
+      const auto part = nc.apply(h, c, hr, cr, support);
+      EXPECT_EQ(part.observed, full.observed);
+      EXPECT_EQ(part.filled, full.filled);
+      EXPECT_EQ(part.unknown, full.unknown);
+      EXPECT_EQ(part.invalid, full.invalid);
+      if (support.cells() > 1) {
+        EXPECT_GT(full.filled, 0);
+      }
+      const offroad::CellRect out = nc.output_region(support);
+      EXPECT_EQ(out, support.grown(radius, cols, rows));
+      for (int y = 0; y < rows; ++y) {
+        for (int x = 0; x < cols; ++x) {
+          if (out.contains(x, y)) {
+            ASSERT_TRUE(same_bits(hr(y, x), hf(y, x))) << radius << ": " << y << "," << x;
+            ASSERT_TRUE(same_bits(cr(y, x), cf(y, x))) << radius << ": " << y << "," << x;
+          } else {
+            ASSERT_TRUE(std::isnan(hf(y, x)) && cf(y, x) == Scalar(0)) << "unknown outside the region";
+            ASSERT_EQ(hr(y, x), sentinel);
+            ASSERT_EQ(cr(y, x), sentinel);
+          }
+        }
+      }
+    }
+  }
+}
+
+// A radius beyond the compile-time taps (runtime loop) against the direct 2D reference.
+TYPED_TEST(NormalizedConvolutionTest, LargeRadiusMatchesDirect2DReference) {
+  using Scalar = TypeParam;
+  const unsigned seed = 8;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int rows = 40, cols = 45;
+  GridArray<Scalar> h(rows, cols), c(rows, cols);
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const bool known = uni(rng) < 0.3;
+      h(y, x) = known ? static_cast<Scalar>(uni(rng)) : std::numeric_limits<Scalar>::quiet_NaN();
+      c(y, x) = known ? static_cast<Scalar>(uni(rng)) : Scalar(0);
+    }
+  }
+  NormalizedConvolutionParams p;
+  p.radius_cells = 9;
+  p.sigma_cells = 3.0;
+  p.min_support = 0.01;
+  const auto ref = reference(h, c, p);
+  NormalizedConvolution<Scalar> nc(p, cols, rows);
+  GridArray<Scalar> hf, cf;
+  nc.apply(h, c, hf, cf);
+  const double tol = std::is_same_v<Scalar, float> ? 2e-5 : 1e-12;
+  long compared = 0;
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      if (std::abs(static_cast<double>(ref.support(y, x)) - p.min_support) < 1e-4) continue;
+      ++compared;
+      if (std::isnan(ref.height(y, x))) {
+        ASSERT_TRUE(std::isnan(hf(y, x)));
+      } else {
+        ASSERT_NEAR(hf(y, x), ref.height(y, x), tol * 10) << y << "," << x;
+        ASSERT_NEAR(cf(y, x), ref.certainty(y, x), tol) << y << "," << x;
+      }
+    }
+  }
+  EXPECT_GT(compared, rows * cols / 2);
+}
+
 TEST(NormalizedConvolutionParams, ValidateNamesTheField) {
   auto expect_field = [](NormalizedConvolutionParams p, const char* field) {
     try {

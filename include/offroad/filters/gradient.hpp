@@ -12,7 +12,12 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace offroad {
 
@@ -57,27 +62,55 @@ class Gradient {
   /// allocation). Returns the number of cells with a known (finite) slope. The outputs must not
   /// alias `height`.
   long compute(const Grid& height, Grid& slope, Grid& grad_x, Grid& grad_y) {
+    return compute(height, slope, grad_x, grad_y, CellRect::all(width_, height_));
+  }
+
+  /// The same for the cells inside `region` only (clipped to the grid), with every cell outside it
+  /// taken as unknown: inside, the result is bit for bit that of compute() on a grid that is
+  /// unknown outside `region`. Cells outside `region` are not written. Returns the known cells.
+  long compute(const Grid& height, Grid& slope, Grid& grad_x, Grid& grad_y, const CellRect& region) {
     OFFROAD_ASSERT(height.rows() == height_ && height.cols() == width_, "height layer size mismatch");
     resize(slope);
     resize(grad_x);
     resize(grad_y);
-    const std::ptrdiff_t w = width_;
+    const CellRect r = region.clipped(width_, height_);
+    if (r.empty()) return 0;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<Scalar, float>) {
+      return compute_sse2(height.data(), slope.data(), grad_x.data(), grad_y.data(), r);
+    }
+#endif
+    return compute_generic(height, slope, grad_x, grad_y, r);
+  }
+
+ private:
+  // Branch-free rows (any Scalar): zeroed heights and known flags of three rolling rows.
+  long compute_generic(const Grid& height, Grid& slope, Grid& grad_x, Grid& grad_y, const CellRect& r) {
+    const std::ptrdiff_t stride = width_;
+    const std::ptrdiff_t w = r.width();
     const Scalar inv_res = static_cast<Scalar>(1.0 / params_.resolution_m);
     // Row buffers: [0, w + 2) zeroed heights, [w + 2, 2 (w + 2)) known flags (1 or 0), cell ix at
-    // offset ix + 1.
+    // offset ix + 1; the flags of the padding and of the outside row stay 0.
     Scalar* below = rows_[0].data();
     Scalar* cur = rows_[1].data();
     Scalar* above = rows_[2].data();
     const Scalar* outside = rows_[3].data();
-    prepare(height.data(), cur + 1, cur + w + 3, w);
+    // The padding cells left and right of the region (their place depends on its width).
+    const auto uw = static_cast<std::size_t>(w);
+    for (int k = 0; k < 3; ++k) {
+      for (const std::size_t i : {std::size_t{0}, uw + 1, uw + 2, 2 * uw + 3}) rows_[k][i] = Scalar(0);
+    }
+    const auto in_row = [&](int iy) { return height.data() + iy * stride + r.x0; };
+    prepare(in_row(r.y0), cur + 1, cur + w + 3, w);
     long known = 0;
-    for (int iy = 0; iy < height_; ++iy) {
-      if (iy + 1 < height_) prepare(height.data() + (iy + 1) * w, above + 1, above + w + 3, w);
-      const Scalar* b = iy > 0 ? below : outside;
-      const Scalar* a = iy + 1 < height_ ? above : outside;
-      Scalar* s_out = slope.data() + iy * w;
-      known += row(height.data() + iy * w, cur + 1, cur + w + 3, b + 1, b + w + 3, a + 1, a + w + 3, inv_res, s_out,
-                   grad_x.data() + iy * w, grad_y.data() + iy * w, w);
+    for (int iy = r.y0; iy < r.y1; ++iy) {
+      if (iy + 1 < r.y1) prepare(in_row(iy + 1), above + 1, above + w + 3, w);
+      const Scalar* b = iy > r.y0 ? below : outside;
+      const Scalar* a = iy + 1 < r.y1 ? above : outside;
+      const std::ptrdiff_t o = iy * stride + r.x0;
+      Scalar* s_out = slope.data() + o;
+      known += row(in_row(iy), cur + 1, cur + w + 3, b + 1, b + w + 3, a + 1, a + w + 3, inv_res, s_out,
+                   grad_x.data() + o, grad_y.data() + o, w);
       // std::sqrt in the loop above would keep it scalar (errno handling under the default
       // -fmath-errno); Eigen's packet sqrt does not set errno.
       Eigen::Map<Eigen::Array<Scalar, Eigen::Dynamic, 1>> s_row(s_out, w);
@@ -90,7 +123,104 @@ class Gradient {
     return known;
   }
 
- private:
+#if defined(__SSE2__)
+  // float with SSE2, eight cells at a time. Blocks whose cells and four neighbours are all finite
+  // (almost every block of a filled map) take the central differences directly: about 12 vector
+  // operations per 4 cells, against about 30 for the branch-free select form. Blocks whose centres
+  // are all unknown (the unsupported part of a map) store NaN; the mixed blocks along the edge of
+  // the data, the border rows and columns go through cell(), which gives the same bits as the fast
+  // path where both apply (same expressions; no FMA contraction without -march). At 512 x 512 the
+  // pass is bound by memory traffic (1 MB read, 3 MB written, beyond L2), not by these operations.
+  long compute_sse2(const float* h, float* s, float* gx, float* gy, const CellRect& r) const {
+    const std::ptrdiff_t stride = width_;
+    const float inv = static_cast<float>(1.0 / params_.resolution_m);
+    const float half = inv * 0.5f;
+    const __m128 vhalf = _mm_set1_ps(half);
+    const __m128 zero = _mm_setzero_ps();
+    const __m128 nan = _mm_set1_ps(std::numeric_limits<float>::quiet_NaN());
+    long known = 0;
+    for (int iy = r.y0; iy < r.y1; ++iy) {
+      const float* c = h + iy * stride;
+      const float* b = iy > r.y0 ? c - stride : nullptr;
+      const float* a = iy + 1 < r.y1 ? c + stride : nullptr;
+      float* so = s + iy * stride;
+      float* xo = gx + iy * stride;
+      float* yo = gy + iy * stride;
+      int ix = r.x0;
+      if (b != nullptr && a != nullptr) {
+        known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+        ++ix;
+        unsigned fast = 0;  // 32-bit counter in the loop
+        // Two blocks of 4 per iteration, one test for both: half the branches.
+        for (; ix + 8 < r.x1; ix += 8) {
+          const __m128 c0 = _mm_loadu_ps(c + ix);
+          const __m128 c1 = _mm_loadu_ps(c + ix + 4);
+          const __m128 x0 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(c + ix + 1), _mm_loadu_ps(c + ix - 1)), vhalf);
+          const __m128 x1 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(c + ix + 5), _mm_loadu_ps(c + ix + 3)), vhalf);
+          const __m128 y0 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(a + ix), _mm_loadu_ps(b + ix)), vhalf);
+          const __m128 y1 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(a + ix + 4), _mm_loadu_ps(b + ix + 4)), vhalf);
+          const __m128 s0 = _mm_add_ps(_mm_mul_ps(x0, x0), _mm_mul_ps(y0, y0));
+          const __m128 s1 = _mm_add_ps(_mm_mul_ps(x1, x1), _mm_mul_ps(y1, y1));
+          // s2 + centre is finite only when all five heights are (a non-finite neighbour makes x or
+          // y NaN or infinite); an overflow merely takes the exact path below. t - t is 0 or NaN,
+          // and 0 + 0 stays 0: one compare for both blocks.
+          const __m128 t0 = _mm_add_ps(s0, c0);
+          const __m128 t1 = _mm_add_ps(s1, c1);
+          const __m128 z = _mm_add_ps(_mm_sub_ps(t0, t0), _mm_sub_ps(t1, t1));
+          if (_mm_movemask_ps(_mm_cmpeq_ps(z, zero)) == 0xF) {
+            _mm_storeu_ps(xo + ix, x0);
+            _mm_storeu_ps(xo + ix + 4, x1);
+            _mm_storeu_ps(yo + ix, y0);
+            _mm_storeu_ps(yo + ix + 4, y1);
+            _mm_storeu_ps(so + ix, _mm_sqrt_ps(s0));
+            _mm_storeu_ps(so + ix + 4, _mm_sqrt_ps(s1));
+            fast += 8;
+          } else if (_mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(c0, c0), zero)) == 0 &&
+                     _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(c1, c1), zero)) == 0) {
+            for (float* o : {xo, yo, so}) {
+              _mm_storeu_ps(o + ix, nan);
+              _mm_storeu_ps(o + ix + 4, nan);
+            }
+          } else {
+            for (int q = 0; q < 8; ++q) known += cell(c, b, a, ix + q, r, inv, half, so, xo, yo);
+          }
+        }
+        known += static_cast<long>(fast);
+      }
+      for (; ix < r.x1; ++ix) known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+    }
+    return known;
+  }
+
+  // One cell by the documented rule (b / a: the rows below / above, null outside the region).
+  static long cell(const float* c, const float* b, const float* a, int ix, const CellRect& r, float inv, float half,
+                   float* so, float* xo, float* yo) {
+    const auto finite = [](float v) { return (v - v) == 0.0f; };
+    const float h0 = c[ix];
+    if (!finite(h0)) {
+      so[ix] = xo[ix] = yo[ix] = std::numeric_limits<float>::quiet_NaN();
+      return 0;
+    }
+    const auto axis = [&](bool km, float hm, bool kp, float hp) {
+      if (km && kp) return (hp - hm) * half;
+      if (kp) return (hp - h0) * inv;
+      if (km) return (h0 - hm) * inv;
+      return std::numeric_limits<float>::quiet_NaN();
+    };
+    const float l = ix > r.x0 ? c[ix - 1] : std::numeric_limits<float>::quiet_NaN();
+    const float rr = ix + 1 < r.x1 ? c[ix + 1] : std::numeric_limits<float>::quiet_NaN();
+    const float bb = b != nullptr ? b[ix] : std::numeric_limits<float>::quiet_NaN();
+    const float aa = a != nullptr ? a[ix] : std::numeric_limits<float>::quiet_NaN();
+    const float x = axis(finite(l), l, finite(rr), rr);
+    const float y = axis(finite(bb), bb, finite(aa), aa);
+    const float sl = std::sqrt(x * x + y * y);
+    xo[ix] = x;
+    yo[ix] = y;
+    so[ix] = sl;
+    return sl == sl ? 1 : 0;
+  }
+#endif
+
   // z = h where h is finite, else 0; k = 1 where h is finite, else 0.
   static void prepare(const Scalar* OFFROAD_RESTRICT h, Scalar* OFFROAD_RESTRICT z, Scalar* OFFROAD_RESTRICT k,
                       std::ptrdiff_t w) {
