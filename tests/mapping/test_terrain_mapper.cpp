@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "offroad/core/error.hpp"
@@ -397,6 +398,63 @@ TEST(TerrainMapper, ScanWithoutDataChangesNothing) {
     reference.update(points, sensor_pose(0.3f, 0, 1));
     expect_same(snapshot(reference), snapshot(mapper), "the scan after");
   }
+}
+
+/// The mapper fills and differentiates only the bounding box of its data (grown by the kernel
+/// radius): every published layer equals the components run on the whole fused grid, bit for bit,
+/// while the data move, shrink (old scans expire) and vanish (clear()).
+TEST(TerrainMapper, SupportBoxEqualsWholeGrid) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 128;
+  p.grid.roi_size_cells = 100;
+  p.scans = 2;
+  p.rasterizer.roi_radius_m = 6.0;
+  TerrainMapper<> mapper(p);
+  NormalizedConvolution<float> fill(p.fill, 100, 100);
+  Gradient<float> gradient(GradientParams{p.grid.resolution_m}, 100, 100);
+  CostMapParams cp = p.cost_map;
+  cp.inflation.resolution_m = p.grid.resolution_m;
+  CostMap<> cost_map(cp, 100, 100, DefaultCost(p.cost));
+  std::mt19937 rng(77);
+  OFFROAD_PRINT_SEED(77);
+  std::uniform_real_distribution<float> uni(-8.0f, 8.0f);
+  std::vector<Eigen::Vector3f> points;
+  const auto check = [&](const char* what) {
+    GridArray<float> hf, cf, s, gx, gy;
+    fill.apply(mapper.fused().max_height_m, mapper.fused().certainty, hf, cf);
+    gradient.compute(hf, s, gx, gy);
+    CostLayers layers;
+    const GridGeometry& g = mapper.geometry();
+    layers.height = GridView<const float>(hf, g);
+    layers.certainty = GridView<const float>(cf, g);
+    layers.slope = GridView<const float>(s, g);
+    layers.step_height = GridView<const float>(mapper.step_height(), g);
+    layers.obstacle = GridView<const std::uint8_t>(mapper.obstacle_mask(), g);
+    cost_map.update(layers);
+    EXPECT_TRUE(same_bits(hf, mapper.height_filled())) << what;
+    EXPECT_TRUE(same_bits(cf, mapper.certainty_filled())) << what;
+    EXPECT_TRUE(same_bits(s, mapper.slope())) << what;
+    EXPECT_TRUE(same_bits(gx, mapper.gradient_x())) << what;
+    EXPECT_TRUE(same_bits(gy, mapper.gradient_y())) << what;
+    EXPECT_TRUE(same_bits(cost_map.costs(), mapper.cost())) << what;
+  };
+  check("empty map");
+  // A drive with a jump: the box moves, grows, then shrinks when the scans before the jump expire.
+  const float xs[] = {0.0f, 0.4f, 0.8f, 1.2f, 7.0f, 7.3f, 7.6f, -3.0f};
+  for (const float x : xs) {
+    points.clear();
+    for (int i = 0; i < 3000; ++i) {
+      const float px = uni(rng), py = uni(rng);
+      points.emplace_back(px, py, -1.0f + 0.1f * std::sin(px) + (i % 97 == 0 ? 0.8f : 0.0f));
+    }
+    const TerrainMapperStats& st = mapper.update(points, sensor_pose(x, 0.5f * x, 1.0f));
+    ASSERT_TRUE(st.updated);
+    ASSERT_GT((mapper.certainty_filled() > 0.0f).count(), 1000);
+    ASSERT_GT((mapper.certainty_filled() == 0.0f).count(), 1000) << "the data must not cover the map";
+    check("after a scan");
+  }
+  mapper.clear();
+  check("after clear()");
 }
 
 /// A user cost function (a lambda) is used per cell.

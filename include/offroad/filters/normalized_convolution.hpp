@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <utility>
@@ -415,8 +414,7 @@ class NormalizedConvolution {
       const bool supported = support >= min_support;
       const bool is_filled = !is_observed & supported;
       const Scalar h = h_row[x];
-      const Scalar quotient = or_bits(sch[x] / sc[x], detail::bit_select(supported, Scalar(0), nan));
-      ho[x] = detail::bit_select(is_observed, h, quotient);
+      ho[x] = detail::bit_select(is_observed, h, detail::bit_select(supported, sch[x] / sc[x], nan));
       co[x] = detail::bit_select(is_observed, weight, detail::bit_select(is_filled, support, Scalar(0)));
       row_observed += static_cast<unsigned>(is_observed);
       row_filled += static_cast<unsigned>(is_filled);
@@ -433,27 +431,15 @@ class NormalizedConvolution {
     const __m128 obs = _mm_cmpgt_ps(weight, vobs);
     const __m128 supported = _mm_cmpge_ps(support, vmin);
     const __m128 fill = _mm_andnot_ps(obs, supported);
-    // Unsupported: the NaN bits or-ed into the quotient (whatever it is: NaN where S' = 0) make it
-    // a NaN; the portable path does the same, so both give the same bits.
-    const __m128 fh = _mm_or_ps(_mm_div_ps(v, s), _mm_andnot_ps(supported, vnan));
+    // Unsupported: the quiet NaN itself (not the quotient, NaN where S' = 0), so that an unknown
+    // cell has the same bits whichever path computed it.
+    const __m128 fh = _mm_or_ps(_mm_and_ps(supported, _mm_div_ps(v, s)), _mm_andnot_ps(supported, vnan));
     _mm_storeu_ps(ho, _mm_or_ps(_mm_and_ps(obs, h), _mm_andnot_ps(obs, fh)));
     _mm_storeu_ps(co, _mm_or_ps(_mm_and_ps(obs, weight), _mm_and_ps(fill, support)));
     n_obs = _mm_add_epi32(n_obs, _mm_castps_si128(obs));
     n_fill = _mm_add_epi32(n_fill, _mm_castps_si128(fill));
   }
 #endif
-
-  // a | b, bitwise.
-  static Scalar or_bits(Scalar a, Scalar b) {
-    detail::BitsOf<Scalar> ua;
-    detail::BitsOf<Scalar> ub;
-    std::memcpy(&ua, &a, sizeof(Scalar));
-    std::memcpy(&ub, &b, sizeof(Scalar));
-    ua |= ub;
-    Scalar out;
-    std::memcpy(&out, &ua, sizeof(Scalar));
-    return out;
-  }
 
   // The certainty-weighted inputs of one row; returns the invalid cells.
   static long prepare(const Scalar* OFFROAD_RESTRICT h_row, const Scalar* OFFROAD_RESTRICT c_row,

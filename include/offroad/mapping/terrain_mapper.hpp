@@ -13,17 +13,20 @@
 /// costmap/.
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
+#include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"
@@ -114,6 +117,8 @@ class TerrainMapper {
       a->resize(size_, size_);
     }
     obstacle_mask_.resize(size_, size_);
+    support_columns_.assign(static_cast<std::size_t>(size_), 0u);
+    filled_region_ = CellRect::all(size_, size_);  // every cell gets its unknown value in process()
     process();
   }
 
@@ -216,19 +221,25 @@ class TerrainMapper {
   /// Fuse, fill, gradient, cost: everything after the push.
   void process() {
     ring_.fuse_centred(fused_);
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(size_) * size_;
-    const float* OFFROAD_RESTRICT hi = fused_.max_height_m.data();
-    const float* OFFROAD_RESTRICT lo = fused_.min_height_m.data();
-    const float* OFFROAD_RESTRICT ob = fused_.obstacle.data();
-    float* OFFROAD_RESTRICT step = step_.data();
-    std::uint8_t* OFFROAD_RESTRICT mask = obstacle_mask_.data();
-    const float threshold = params_.obstacle_fraction;
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      step[i] = hi[i] - lo[i];  // NaN - NaN = NaN where unobserved: "no step information"
-      mask[i] = static_cast<std::uint8_t>(ob[i] > threshold);
-    }
-    stats_.fill = fill_.apply(fused_.max_height_m, fused_.certainty, height_filled_, certainty_filled_);
-    gradient_.compute(height_filled_, slope_, gradient_x_, gradient_y_);
+    const CellRect support = step_mask_and_support();
+    // The fused map has data only near the recent sensor positions (within the rasterizer's ROI
+    // radius): outside the support box every fused cell is unknown, so filling and the gradient
+    // run on the box grown by the kernel radius, and the cells left outside it keep the unknown
+    // values (NaN height and gradient, certainty 0) they were given when they last left it. The
+    // result is bit for bit that of the whole grid (tests/mapping: SupportBoxEqualsWholeGrid).
+    const CellRect region = fill_.output_region(support);
+    constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+    for_each_segment_outside(filled_region_, region, [&](int iy, int x0, int x1) {
+      const Eigen::Index n = x1 - x0;
+      height_filled_.row(iy).segment(x0, n).setConstant(kNaN);
+      certainty_filled_.row(iy).segment(x0, n).setZero();
+      slope_.row(iy).segment(x0, n).setConstant(kNaN);
+      gradient_x_.row(iy).segment(x0, n).setConstant(kNaN);
+      gradient_y_.row(iy).segment(x0, n).setConstant(kNaN);
+    });
+    filled_region_ = region;
+    stats_.fill = fill_.apply(fused_.max_height_m, fused_.certainty, height_filled_, certainty_filled_, support);
+    gradient_.compute(height_filled_, slope_, gradient_x_, gradient_y_, region);
     const GridGeometry& g = fused_.geometry;
     CostLayers layers;
     layers.height = GridView<const float>(height_filled_, g);
@@ -237,6 +248,47 @@ class TerrainMapper {
     layers.step_height = GridView<const float>(step_, g);
     layers.obstacle = GridView<const std::uint8_t>(obstacle_mask_, g);
     stats_.cost = cost_map_.update(layers);
+  }
+
+  /// Step height and obstacle mask over the whole fused grid, and the bounding box of the cells
+  /// with any data: nonzero (or NaN) certainty, a finite step or an obstacle flag.
+  CellRect step_mask_and_support() {
+    const std::ptrdiff_t w = size_;
+    const float threshold = params_.obstacle_fraction;
+    std::uint32_t* OFFROAD_RESTRICT columns = support_columns_.data();
+    for (std::ptrdiff_t ix = 0; ix < w; ++ix) columns[ix] = 0;
+    int y0 = size_;
+    int y1 = 0;
+    for (int iy = 0; iy < size_; ++iy) {
+      const std::ptrdiff_t o = iy * w;
+      const float* OFFROAD_RESTRICT hi = fused_.max_height_m.data() + o;
+      const float* OFFROAD_RESTRICT lo = fused_.min_height_m.data() + o;
+      const float* OFFROAD_RESTRICT ob = fused_.obstacle.data() + o;
+      const float* OFFROAD_RESTRICT ce = fused_.certainty.data() + o;
+      float* OFFROAD_RESTRICT step = step_.data() + o;
+      std::uint8_t* OFFROAD_RESTRICT mask = obstacle_mask_.data() + o;
+      std::uint32_t any = 0;
+      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+        const float s = hi[ix] - lo[ix];  // NaN - NaN = NaN where unobserved: "no step information"
+        const bool m = ob[ix] > threshold;
+        step[ix] = s;
+        mask[ix] = static_cast<std::uint8_t>(m);
+        const std::uint32_t has = static_cast<std::uint32_t>(!(ce[ix] == 0.0f)) | static_cast<std::uint32_t>(s == s) |
+                                  static_cast<std::uint32_t>(m);
+        columns[ix] |= has;
+        any |= has;
+      }
+      if (any != 0) {
+        y0 = std::min(y0, iy);
+        y1 = iy + 1;
+      }
+    }
+    if (y1 <= y0) return CellRect{};
+    int x0 = 0;
+    while (columns[x0] == 0) ++x0;
+    int x1 = size_;
+    while (columns[x1 - 1] == 0) --x1;
+    return CellRect{x0, y0, x1, y1};
   }
 
   TerrainMapperParams params_;
@@ -255,6 +307,8 @@ class TerrainMapper {
   GridArray<float> gradient_y_;
   GridArray<float> step_;
   GridArray<std::uint8_t> obstacle_mask_;
+  std::vector<std::uint32_t> support_columns_;  // per column: any data in the fused layers
+  CellRect filled_region_;                      // where the filled / gradient layers may hold data
   TerrainMapperStats stats_;
 };
 
