@@ -20,6 +20,7 @@
 #include "offroad/costmap/slope_limited_cost.hpp"
 #include "offroad/estimation/ekf.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
+#include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/distance_transform.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -251,6 +252,68 @@ TEST(CostMap, SyntheticSceneThroughTheWholeChain) {
   EXPECT_GT(ramp_cells, 4000);
   // The rock itself costs the obstacle cost: crossable, not lethal.
   EXPECT_EQ(cost(50, 30), dp.obstacle_cost);
+}
+
+// update(layers, region) equals update(layers) bit for bit (costs and stats) when the layers are
+// unknown outside the region, over a sequence of regions that move, grow, shrink and vanish; with
+// and without decay, and with a lethal unknown cost (which falls back to the whole grid).
+TEST(CostMap, RegionUpdateEqualsWholeGrid) {
+  const unsigned seed = 4711;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uni(0.0f, 1.0f);
+  const int w = 97, h = 81;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int variant = 0; variant < 3; ++variant) {
+    CostMapParams cp;
+    cp.inflation.resolution_m = 0.2;
+    cp.inflation.robot_radius_m = 0.6;
+    if (variant == 1) cp.inflation.decay_distance_m = 0.8;
+    offroad::DefaultCostParams dp;
+    if (variant == 2) dp.unknown_cost = kLethalCost;
+    CostMap<> part(cp, w, h, offroad::DefaultCost(dp));
+    CostMap<> whole(cp, w, h, offroad::DefaultCost(dp));
+    EXPECT_EQ(part.unknown_cost(), dp.unknown_cost);
+    for (const offroad::CellRect r : {offroad::CellRect{10, 10, 50, 40}, offroad::CellRect{14, 12, 70, 44},
+                                      offroad::CellRect{60, 50, 97, 81}, offroad::CellRect{0, 0, 3, 2},
+                                      offroad::CellRect{}, offroad::CellRect{20, 5, 90, 75}}) {
+      GridArray<float> height = GridArray<float>::Constant(h, w, nan), certainty = GridArray<float>::Zero(h, w);
+      GridArray<float> slope = height, step = height;
+      GridArray<std::uint8_t> obstacle = GridArray<std::uint8_t>::Zero(h, w);
+      for (int y = r.y0; y < r.y1; ++y) {
+        for (int x = r.x0; x < r.x1; ++x) {
+          if (uni(rng) < 0.2f) continue;  // unknown cells inside the region too
+          height(y, x) = uni(rng);
+          certainty(y, x) = uni(rng);
+          slope(y, x) = 0.5f * uni(rng);
+          const float u = uni(rng);
+          step(y, x) = u < 0.01f ? 1.5f : u < 0.03f ? 0.7f : 0.1f * u;  // lethal, obstacle, plain
+          obstacle(y, x) = static_cast<std::uint8_t>(uni(rng) < 0.01f);
+        }
+      }
+      GridGeometry g;
+      g.width = w;
+      g.height = h;
+      g.resolution_m = 0.2;
+      CostLayers layers;
+      layers.height = GridView<const float>(height, g);
+      layers.certainty = GridView<const float>(certainty, g);
+      layers.slope = GridView<const float>(slope, g);
+      layers.step_height = GridView<const float>(step, g);
+      layers.obstacle = GridView<const std::uint8_t>(obstacle, g);
+      const offroad::CostMapStats a = part.update(layers, r);
+      const offroad::CostMapStats b = whole.update(layers);
+      EXPECT_EQ(a.lethal, b.lethal) << variant;
+      EXPECT_EQ(a.inflation.obstacle_sources, b.inflation.obstacle_sources) << variant;
+      EXPECT_EQ(a.inflation.lethal_sources, b.inflation.lethal_sources) << variant;
+      EXPECT_EQ(a.inflation.lethal, b.inflation.lethal) << variant;
+      ASSERT_EQ(std::memcmp(part.costs().data(), whole.costs().data(), sizeof(float) * w * h), 0)
+          << "variant " << variant << ", region " << r.x0 << "," << r.y0 << " - " << r.x1 << "," << r.y1;
+      if (r.cells() > 100 && variant < 2) {
+        EXPECT_GT(b.lethal, 0) << "the region must hold lethal cells";
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 /// per cell by a user-supplied function, then inflated by the robot radius. What A* and the
 /// trajectory sampler read, through a CostView.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -18,6 +19,7 @@
 #include "offroad/core/grid_view.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/costmap/inflation.hpp"
+#include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 
 namespace offroad {
@@ -77,38 +79,50 @@ class CostMap {
     geometry_.width = width;
     geometry_.height = height;
     geometry_.resolution_m = params.inflation.resolution_m;
+    CostCell unknown;
+    unknown.height_m = std::numeric_limits<float>::quiet_NaN();
+    unknown.certainty = 0.0f;
+    unknown.slope = std::numeric_limits<float>::quiet_NaN();
+    unknown.step_height_m = std::numeric_limits<float>::quiet_NaN();
+    unknown.obstacle = false;
+    unknown_cost_ = static_cast<float>(cost_fn_(unknown));
+    // The region update needs the unknown cells' cost to be left alone by inflation and by the
+    // lethal normalization: finite, and not an obstacle source.
+    unknown_is_plain_ = std::isfinite(unknown_cost_) &&
+                        (!params_.inflate || unknown_cost_ < params_.inflation.obstacle_min_cost);
+    dirty_ = CellRect::all(width, height);
   }
+
+  /// What the cost function gives a cell on which nothing is known (height, slope and step NaN,
+  /// certainty 0, no obstacle flag).
+  float unknown_cost() const { return unknown_cost_; }
 
   const CostMapParams& params() const { return params_; }
   const CostFn& cost_function() const { return cost_fn_; }
 
   /// Composes and (unless params.inflate is false) inflates the costs of `layers`.
   CostMapStats update(const CostLayers& layers) {
-    check(layers);
-    geometry_ = layers.height.geometry();
-    const bool has_step = layers.step_height.data() != nullptr;
-    const bool has_obstacle = layers.obstacle.data() != nullptr;
-    const std::ptrdiff_t w = width_;
-    for (int iy = 0; iy < height_; ++iy) {
-      compose_row(layers.height.row(iy), layers.certainty.row(iy), layers.slope.row(iy),
-                  has_step ? layers.step_height.row(iy) : nan_row_.data(),
-                  has_obstacle ? layers.obstacle.row(iy) : zero_row_.data(), costs_.data() + iy * w, w);
-    }
-    CostMapStats stats;
-    if (params_.inflate) {
-      stats.inflation = inflation_.apply(costs_);
-    }
-    // Publish lethal as exactly kLethalCost (NaN from a cost function included).
-    const std::ptrdiff_t n = w * height_;
-    float* out = costs_.data();
-    unsigned lethal = 0;  // 32-bit: vectorizes without widening
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      const bool bad = !(out[i] < kLethalCost);
-      out[i] = detail::bit_select(bad, kLethalCost, out[i]);
-      lethal += static_cast<unsigned>(bad);
-    }
-    stats.lethal = static_cast<long>(lethal);
-    return stats;
+    dirty_ = CellRect::all(width_, height_);
+    return update_region(layers, dirty_, dirty_);
+  }
+
+  /// The same when every cell outside `region` is unknown in every layer (height, slope and step
+  /// NaN, certainty 0, no obstacle): those cells cost unknown_cost(), so only `region` is composed
+  /// and only `region` grown by the inflation reach is inflated and published; the cells the last
+  /// update touched outside that are reset to unknown_cost(). Bit for bit update(layers). When the
+  /// unknown cost is itself an obstacle source or not finite, this is update(layers).
+  CostMapStats update(const CostLayers& layers, const CellRect& region) {
+    if (!unknown_is_plain_) return update(layers);
+    const CellRect r = region.clipped(width_, height_);
+    const CellRect touched = params_.inflate ? r.grown(inflation_.reach_cells(), width_, height_) : r;
+    // Outside dirty_ every cost is unknown_cost_ already.
+    const float u = unknown_cost_;
+    for_each_segment_outside(dirty_, r, [&](int iy, int x0, int x1) {
+      float* row = costs_.data() + static_cast<std::ptrdiff_t>(iy) * width_;
+      std::fill(row + x0, row + x1, u);
+    });
+    dirty_ = touched;
+    return update_region(layers, r, touched);
   }
 
   /// The published costs, element (iy, ix); lethal cells are kLethalCost (+inf).
@@ -119,6 +133,39 @@ class CostMap {
   CostView view() const { return CostView(costs_, geometry_); }
 
  private:
+  // Composes `composed`, inflates and publishes `touched` (which holds `composed`).
+  CostMapStats update_region(const CostLayers& layers, const CellRect& composed, const CellRect& touched) {
+    check(layers);
+    geometry_ = layers.height.geometry();
+    const bool has_step = layers.step_height.data() != nullptr;
+    const bool has_obstacle = layers.obstacle.data() != nullptr;
+    const std::ptrdiff_t w = width_;
+    const std::ptrdiff_t x0 = composed.x0;
+    for (int iy = composed.y0; iy < composed.y1; ++iy) {
+      compose_row(layers.height.row(iy) + x0, layers.certainty.row(iy) + x0, layers.slope.row(iy) + x0,
+                  has_step ? layers.step_height.row(iy) + x0 : nan_row_.data(),
+                  has_obstacle ? layers.obstacle.row(iy) + x0 : zero_row_.data(), costs_.data() + iy * w + x0,
+                  composed.width());
+    }
+    CostMapStats stats;
+    if (params_.inflate) {
+      stats.inflation = inflation_.apply(costs_, touched);
+    }
+    // Publish lethal as exactly kLethalCost (NaN from a cost function included).
+    unsigned lethal = 0;  // 32-bit: vectorizes without widening
+    for (int iy = touched.y0; iy < touched.y1; ++iy) {
+      float* out = costs_.data() + iy * w + touched.x0;
+      const std::ptrdiff_t n = touched.width();
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        const bool bad = !(out[i] < kLethalCost);
+        out[i] = detail::bit_select(bad, kLethalCost, out[i]);
+        lethal += static_cast<unsigned>(bad);
+      }
+    }
+    stats.lethal = static_cast<long>(lethal);
+    return stats;
+  }
+
   // Non-aliasing rows let the compiler vectorize a branch-free cost function (DefaultCost is).
   void compose_row(const float* OFFROAD_RESTRICT h, const float* OFFROAD_RESTRICT c, const float* OFFROAD_RESTRICT s,
                    const float* OFFROAD_RESTRICT step, const std::uint8_t* OFFROAD_RESTRICT obstacle,
@@ -158,6 +205,9 @@ class CostMap {
   GridGeometry geometry_;
   std::vector<float> nan_row_;          // stands for a missing step-height layer
   std::vector<std::uint8_t> zero_row_;  // stands for a missing obstacle layer
+  float unknown_cost_ = 0.0f;           // cost_fn_ of a cell on which nothing is known
+  bool unknown_is_plain_ = false;       // finite and no obstacle source: region updates allowed
+  CellRect dirty_;                      // outside it every cost is unknown_cost_
 };
 
 /// CostMap with a lambda (whose type cannot be spelled): `auto map = make_cost_map(p, w, h, fn);`.

@@ -13,6 +13,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 #include "offroad/filters/distance_transform.hpp"
 
@@ -104,25 +105,36 @@ class Inflation {
   double radius_cells() const { return radius_cells_; }
 
   /// Inflates `costs` in place (see the class comment). Allocates nothing.
-  InflationStats apply(GridArray<float>& costs) {
+  InflationStats apply(GridArray<float>& costs) { return apply(costs, CellRect::all(width_, height_)); }
+
+  /// The same for the cells inside `region` (clipped to the grid), taking every cell outside it as
+  /// no source; nothing outside `region` is read or written. When no cell outside `region` is a
+  /// source and none is within reach_cells() of one inside, this is bit for bit apply(costs).
+  InflationStats apply(GridArray<float>& costs, const CellRect& region) {
     OFFROAD_ASSERT(costs.rows() == height_ && costs.cols() == width_, "cost grid size mismatch");
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(width_) * height_;
     InflationStats stats;
+    const CellRect rg = region.clipped(width_, height_);
+    if (rg.empty()) return stats;
+    const std::ptrdiff_t stride = width_;
+    const std::ptrdiff_t rw = rg.width();
     const float obstacle_min = params_.obstacle_min_cost;
     {
-      const float* c = costs.data();
-      std::uint8_t* o = obstacle_.data();
-      std::uint8_t* l = lethal_.data();
       // 32-bit counters (a grid has fewer than 2^31 cells): 64-bit ones cost a widening per cell.
       unsigned obstacles = 0;
       unsigned lethal = 0;
-      for (std::ptrdiff_t i = 0; i < n; ++i) {
-        const bool is_lethal_cell = !(c[i] < kLethalCost);
-        const bool is_obstacle = !(c[i] < obstacle_min);
-        o[i] = static_cast<std::uint8_t>(is_obstacle);
-        l[i] = static_cast<std::uint8_t>(is_lethal_cell);
-        obstacles += static_cast<unsigned>(is_obstacle);
-        lethal += static_cast<unsigned>(is_lethal_cell);
+      for (int iy = rg.y0; iy < rg.y1; ++iy) {
+        const std::ptrdiff_t at = iy * stride + rg.x0;
+        const float* c = costs.data() + at;
+        std::uint8_t* o = obstacle_.data() + at;
+        std::uint8_t* l = lethal_.data() + at;
+        for (std::ptrdiff_t i = 0; i < rw; ++i) {
+          const bool is_lethal_cell = !(c[i] < kLethalCost);
+          const bool is_obstacle = !(c[i] < obstacle_min);
+          o[i] = static_cast<std::uint8_t>(is_obstacle);
+          l[i] = static_cast<std::uint8_t>(is_lethal_cell);
+          obstacles += static_cast<unsigned>(is_obstacle);
+          lethal += static_cast<unsigned>(is_lethal_cell);
+        }
       }
       stats.obstacle_sources = static_cast<long>(obstacles);
       stats.lethal_sources = static_cast<long>(lethal);
@@ -131,41 +143,48 @@ class Inflation {
 
     const bool decay = params_.decay_distance_m > 0.0;
     if (decay) {
-      edt_.squared_distance(obstacle_, squared_);
+      edt_.squared_distance(obstacle_, squared_, rg);
     } else {
-      edt_.within(obstacle_, radius_cells_, near_obstacle_);
+      edt_.within(obstacle_, radius_cells_, near_obstacle_, rg);
     }
     if (stats.lethal_sources > 0) {
-      edt_.within(lethal_, radius_cells_, near_lethal_);
+      edt_.within(lethal_, radius_cells_, near_lethal_, rg);
     } else {
-      near_lethal_.setZero();  // cheaper than a transform of an empty mask
+      // Cheaper than a transform of an empty mask.
+      for (int iy = rg.y0; iy < rg.y1; ++iy) near_lethal_.row(iy).segment(rg.x0, rw).setZero();
     }
 
     // One pass over the costs: NaN -> lethal, obstacle floor (or decay), lethal disk.
-    float* c = costs.data();
-    const std::uint8_t* nl = near_lethal_.data();
     unsigned lethal_after = 0;
-    if (decay) {
-      const std::int16_t* sq = squared_.data();
-      const float* lut = decay_lut_.data();
-      for (std::ptrdiff_t i = 0; i < n; ++i) {
-        const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost), lut[sq[i]]);
-        c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
-        lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
-      }
-    } else {
-      const std::uint8_t* no = near_obstacle_.data();
-      const float inflated = params_.inflated_cost;
-      for (std::ptrdiff_t i = 0; i < n; ++i) {
-        const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost),
-                                    detail::bit_select(no[i] != 0, inflated, 0.0f));
-        c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
-        lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
+    for (int iy = rg.y0; iy < rg.y1; ++iy) {
+      const std::ptrdiff_t at = iy * stride + rg.x0;
+      float* c = costs.data() + at;
+      const std::uint8_t* nl = near_lethal_.data() + at;
+      if (decay) {
+        const std::int16_t* sq = squared_.data() + at;
+        const float* lut = decay_lut_.data();
+        for (std::ptrdiff_t i = 0; i < rw; ++i) {
+          const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost), lut[sq[i]]);
+          c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
+          lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
+        }
+      } else {
+        const std::uint8_t* no = near_obstacle_.data() + at;
+        const float inflated = params_.inflated_cost;
+        for (std::ptrdiff_t i = 0; i < rw; ++i) {
+          const float cost = std::max(detail::bit_select(c[i] == c[i], c[i], kLethalCost),
+                                      detail::bit_select(no[i] != 0, inflated, 0.0f));
+          c[i] = detail::bit_select(nl[i] != 0, kLethalCost, cost);
+          lethal_after += static_cast<unsigned>(!(c[i] < kLethalCost));
+        }
       }
     }
     stats.lethal = static_cast<long>(lethal_after);
     return stats;
   }
+
+  /// How far (cells, along x or y) inflation can change a cost from a source: radius + decay.
+  int reach_cells() const { return edt_.radius_cells(); }
 
  private:
   InflationParams params_;

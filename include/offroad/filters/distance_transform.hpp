@@ -16,6 +16,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/filters/cell_rect.hpp"
 
 namespace offroad {
 
@@ -60,23 +61,33 @@ class TruncatedDistanceTransform {
   /// out(iy, ix) = min(d^2, (R + 1)^2), d the distance in cells from the cell to the nearest source
   /// (exact integer). `out` is resized when its size differs (the only allocation).
   void squared_distance(const SourceMask& sources, GridArray<std::int16_t>& out) {
+    squared_distance(sources, out, CellRect::all(width_, height_));
+  }
+
+  /// The same inside `region` (clipped to the grid), with no source outside it; nothing outside
+  /// `region` is read or written.
+  void squared_distance(const SourceMask& sources, GridArray<std::int16_t>& out, const CellRect& region) {
     check(sources);
     if (out.rows() != height_ || out.cols() != width_) out.resize(height_, width_);
-    column_pass(sources);
+    const CellRect rg = region.clipped(width_, height_);
+    if (rg.empty()) return;
+    column_pass(sources, rg);
     const std::ptrdiff_t w = width_;
+    const std::ptrdiff_t rw = rg.width();
     const int r = radius_;
-    for (int iy = 0; iy < height_; ++iy) {
-      const std::uint8_t* g = column_.data() + iy * w;
-      std::int16_t* p = row16_.data() + r;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) p[ix] = static_cast<std::int16_t>(g[ix] * g[ix]);
-      std::int16_t* o = out.data() + iy * w;
+    std::int16_t* p = row16_.data() + r;
+    for (int k = 0; k < r; ++k) p[rw + k] = far_value();  // right padding (the width varies)
+    for (int iy = rg.y0; iy < rg.y1; ++iy) {
+      const std::uint8_t* g = column_.data() + iy * w + rg.x0;
+      for (std::ptrdiff_t ix = 0; ix < rw; ++ix) p[ix] = static_cast<std::int16_t>(g[ix] * g[ix]);
+      std::int16_t* o = out.data() + iy * w + rg.x0;
       // The k = 0 term is at most (R + 1)^2, so the result never exceeds it: no final clamp.
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) o[ix] = p[ix];
+      for (std::ptrdiff_t ix = 0; ix < rw; ++ix) o[ix] = p[ix];
       for (int k = 1; k <= r; ++k) {
         const auto kk = static_cast<std::int16_t>(k * k);
         const std::int16_t* a = p - k;
         const std::int16_t* b = p + k;
-        for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+        for (std::ptrdiff_t ix = 0; ix < rw; ++ix) {
           o[ix] = std::min(o[ix], static_cast<std::int16_t>(std::min(a[ix], b[ix]) + kk));
         }
       }
@@ -88,11 +99,19 @@ class TruncatedDistanceTransform {
   /// dilated by a disk. radius in [0, R]. Returns the number of cells set. Cheaper than
   /// squared_distance(): the row pass compares bytes against the disk's chord half-heights.
   long within(const SourceMask& sources, double radius_cells, SourceMask& out) {
+    return within(sources, radius_cells, out, CellRect::all(width_, height_));
+  }
+
+  /// The same inside `region` (clipped to the grid), with no source outside it; nothing outside
+  /// `region` is read or written.
+  long within(const SourceMask& sources, double radius_cells, SourceMask& out, const CellRect& region) {
     check(sources);
     OFFROAD_ASSERT(radius_cells >= 0.0 && radius_cells <= static_cast<double>(radius_) + 1e-9,
                    "radius beyond the transform's exact range");
     if (out.rows() != height_ || out.cols() != width_) out.resize(height_, width_);
-    column_pass(sources);
+    const CellRect rg = region.clipped(width_, height_);
+    if (rg.empty()) return 0;
+    column_pass(sources, rg);
     const double r2 = radius_cells * radius_cells * (1.0 + 1e-9);
     const int kmax = std::min(radius_, static_cast<int>(std::floor(std::sqrt(r2))));
     for (int k = 0; k <= kmax; ++k) {
@@ -101,27 +120,29 @@ class TruncatedDistanceTransform {
           static_cast<std::uint8_t>(std::min(radius_, static_cast<int>(std::floor(std::sqrt(r2 - k * k)))));
     }
     const std::ptrdiff_t w = width_;
+    const std::ptrdiff_t rw = rg.width();
     const int r = radius_;
+    std::uint8_t* p = row8_.data() + r;
+    for (int k = 0; k < r; ++k) p[rw + k] = static_cast<std::uint8_t>(radius_ + 1);  // right padding
     long count = 0;
-    for (int iy = 0; iy < height_; ++iy) {
-      const std::uint8_t* g = column_.data() + iy * w;
-      std::uint8_t* p = row8_.data() + r;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) p[ix] = g[ix];
-      std::uint8_t* o = out.data() + iy * w;
+    for (int iy = rg.y0; iy < rg.y1; ++iy) {
+      const std::uint8_t* g = column_.data() + iy * w + rg.x0;
+      for (std::ptrdiff_t ix = 0; ix < rw; ++ix) p[ix] = g[ix];
+      std::uint8_t* o = out.data() + iy * w + rg.x0;
       {
         const std::uint8_t h0 = chord_[0];
-        for (std::ptrdiff_t ix = 0; ix < w; ++ix) o[ix] = static_cast<std::uint8_t>(p[ix] <= h0);
+        for (std::ptrdiff_t ix = 0; ix < rw; ++ix) o[ix] = static_cast<std::uint8_t>(p[ix] <= h0);
       }
       for (int k = 1; k <= kmax; ++k) {
         const std::uint8_t hk = chord_[static_cast<std::size_t>(k)];
         const std::uint8_t* a = p - k;
         const std::uint8_t* b = p + k;
-        for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+        for (std::ptrdiff_t ix = 0; ix < rw; ++ix) {
           o[ix] = static_cast<std::uint8_t>(o[ix] | static_cast<std::uint8_t>(std::min(a[ix], b[ix]) <= hk));
         }
       }
       unsigned row_count = 0;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) row_count += o[ix];
+      for (std::ptrdiff_t ix = 0; ix < rw; ++ix) row_count += o[ix];
       count += static_cast<long>(row_count);
     }
     return count;
@@ -133,32 +154,34 @@ class TruncatedDistanceTransform {
     static_cast<void>(sources);
   }
 
-  // column_(iy, ix) = min(distance to the nearest source in column ix, R + 1).
-  void column_pass(const SourceMask& sources) {
+  // column_(iy, ix) = min(distance to the nearest source in column ix, R + 1), inside rg.
+  void column_pass(const SourceMask& sources, const CellRect& rg) {
     const std::ptrdiff_t w = width_;
+    const std::ptrdiff_t x0 = rg.x0;
+    const std::ptrdiff_t x1 = rg.x1;
     const auto far = static_cast<std::uint8_t>(radius_ + 1);
     {
-      const std::uint8_t* s = sources.data();
-      std::uint8_t* g = column_.data();
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      const std::uint8_t* s = sources.data() + rg.y0 * w;
+      std::uint8_t* g = column_.data() + rg.y0 * w;
+      for (std::ptrdiff_t ix = x0; ix < x1; ++ix) {
         const auto keep = static_cast<std::uint8_t>(0u - static_cast<unsigned>(s[ix] == 0));
         g[ix] = static_cast<std::uint8_t>(far & keep);
       }
     }
-    for (int iy = 1; iy < height_; ++iy) {
+    for (int iy = rg.y0 + 1; iy < rg.y1; ++iy) {
       const std::uint8_t* s = sources.data() + iy * w;
       const std::uint8_t* prev = column_.data() + (iy - 1) * w;
       std::uint8_t* g = column_.data() + iy * w;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      for (std::ptrdiff_t ix = x0; ix < x1; ++ix) {
         const auto keep = static_cast<std::uint8_t>(0u - static_cast<unsigned>(s[ix] == 0));
         const auto next = std::min(static_cast<std::uint8_t>(prev[ix] + 1), far);
         g[ix] = static_cast<std::uint8_t>(next & keep);
       }
     }
-    for (int iy = height_ - 2; iy >= 0; --iy) {
+    for (int iy = rg.y1 - 2; iy >= rg.y0; --iy) {
       const std::uint8_t* next_row = column_.data() + (iy + 1) * w;
       std::uint8_t* g = column_.data() + iy * w;
-      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+      for (std::ptrdiff_t ix = x0; ix < x1; ++ix) {
         g[ix] = std::min(g[ix], static_cast<std::uint8_t>(next_row[ix] + 1));
       }
     }

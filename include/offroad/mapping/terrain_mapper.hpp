@@ -226,7 +226,9 @@ class TerrainMapper {
     // radius): outside the support box every fused cell is unknown, so filling and the gradient
     // run on the box grown by the kernel radius, and the cells left outside it keep the unknown
     // values (NaN height and gradient, certainty 0) they were given when they last left it. The
-    // result is bit for bit that of the whole grid (tests/mapping: SupportBoxEqualsWholeGrid).
+    // cost map composes that region and inflates it grown by the inflation reach; elsewhere the
+    // cost is the cost function's cost of an unknown cell. The result is bit for bit that of the
+    // whole grid (tests/mapping: SupportBoxEqualsWholeGrid).
     const CellRect region = fill_.output_region(support);
     constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
     for_each_segment_outside(filled_region_, region, [&](int iy, int x0, int x1) {
@@ -247,7 +249,7 @@ class TerrainMapper {
     layers.slope = GridView<const float>(slope_, g);
     layers.step_height = GridView<const float>(step_, g);
     layers.obstacle = GridView<const std::uint8_t>(obstacle_mask_, g);
-    stats_.cost = cost_map_.update(layers);
+    stats_.cost = cost_map_.update(layers, region);  // region and its inflation reach only
   }
 
   /// Step height and obstacle mask over the whole fused grid, and the bounding box of the cells
@@ -267,16 +269,20 @@ class TerrainMapper {
       const float* OFFROAD_RESTRICT ce = fused_.certainty.data() + o;
       float* OFFROAD_RESTRICT step = step_.data() + o;
       std::uint8_t* OFFROAD_RESTRICT mask = obstacle_mask_.data() + o;
+      // Two loops: with the float -> byte mask in the same loop GCC leaves it scalar.
       std::uint32_t any = 0;
       for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
         const float s = hi[ix] - lo[ix];  // NaN - NaN = NaN where unobserved: "no step information"
-        const bool m = ob[ix] > threshold;
         step[ix] = s;
-        mask[ix] = static_cast<std::uint8_t>(m);
-        const std::uint32_t has = static_cast<std::uint32_t>(!(ce[ix] == 0.0f)) | static_cast<std::uint32_t>(s == s) |
-                                  static_cast<std::uint32_t>(m);
+        const std::uint32_t has = static_cast<std::uint32_t>(!(ce[ix] == 0.0f)) | static_cast<std::uint32_t>(s == s);
         columns[ix] |= has;
         any |= has;
+      }
+      for (std::ptrdiff_t ix = 0; ix < w; ++ix) {
+        const bool m = ob[ix] > threshold;
+        mask[ix] = static_cast<std::uint8_t>(m);
+        columns[ix] |= static_cast<std::uint32_t>(m);
+        any |= static_cast<std::uint32_t>(m);
       }
       if (any != 0) {
         y0 = std::min(y0, iy);
