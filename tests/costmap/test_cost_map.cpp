@@ -274,9 +274,9 @@ TEST(CostMap, RegionUpdateEqualsWholeGrid) {
     CostMap<> part(cp, w, h, offroad::DefaultCost(dp));
     CostMap<> whole(cp, w, h, offroad::DefaultCost(dp));
     EXPECT_EQ(part.unknown_cost(), dp.unknown_cost);
-    for (const offroad::CellRect r : {offroad::CellRect{10, 10, 50, 40}, offroad::CellRect{14, 12, 70, 44},
-                                      offroad::CellRect{60, 50, 97, 81}, offroad::CellRect{0, 0, 3, 2},
-                                      offroad::CellRect{}, offroad::CellRect{20, 5, 90, 75}}) {
+    for (const offroad::CellRect r :
+         {offroad::CellRect{10, 10, 50, 40}, offroad::CellRect{14, 12, 70, 44}, offroad::CellRect{60, 50, 97, 81},
+          offroad::CellRect{0, 0, 3, 2}, offroad::CellRect{}, offroad::CellRect{20, 5, 90, 75}}) {
       GridArray<float> height = GridArray<float>::Constant(h, w, nan), certainty = GridArray<float>::Zero(h, w);
       GridArray<float> slope = height, step = height;
       GridArray<std::uint8_t> obstacle = GridArray<std::uint8_t>::Zero(h, w);

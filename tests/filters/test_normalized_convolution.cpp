@@ -320,8 +320,8 @@ TYPED_TEST(NormalizedConvolutionTest, SupportRegionEqualsWholeGrid) {
   const int rows = 57, cols = 83;
   const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
   for (const int radius : {3, 7}) {
-    for (const offroad::CellRect support : {offroad::CellRect{11, 9, 60, 40}, offroad::CellRect{0, 30, 83, 57},
-                                            offroad::CellRect{40, 0, 41, 1}}) {
+    for (const offroad::CellRect support :
+         {offroad::CellRect{11, 9, 60, 40}, offroad::CellRect{0, 30, 83, 57}, offroad::CellRect{40, 0, 41, 1}}) {
       GridArray<Scalar> h(rows, cols), c(rows, cols);
       for (int y = 0; y < rows; ++y) {
         for (int x = 0; x < cols; ++x) {

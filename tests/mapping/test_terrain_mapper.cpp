@@ -283,9 +283,17 @@ struct Snapshot {
 
 Snapshot snapshot(const TerrainMapper<>& m) {
   Snapshot s;
-  s.floats = {m.fused().max_height_m, m.fused().min_height_m, m.fused().certainty, m.fused().obstacle,
-              m.height_filled(),      m.certainty_filled(),   m.slope(),           m.gradient_x(),
-              m.gradient_y(),         m.step_height(),        m.cost()};
+  s.floats = {m.fused().max_height_m,
+              m.fused().min_height_m,
+              m.fused().certainty,
+              m.fused().obstacle,
+              m.height_filled(),
+              m.certainty_filled(),
+              m.slope(),
+              m.gradient_x(),
+              m.gradient_y(),
+              m.step_height(),
+              m.cost()};
   s.mask = m.obstacle_mask();
   s.geometry = m.geometry();
   return s;
@@ -299,7 +307,8 @@ bool same_bits(const GridArray<T>& a, const GridArray<T>& b) {
 
 void expect_same(const Snapshot& a, const Snapshot& b, const char* what) {
   ASSERT_EQ(a.floats.size(), b.floats.size());
-  for (std::size_t k = 0; k < a.floats.size(); ++k) EXPECT_TRUE(same_bits(a.floats[k], b.floats[k])) << what << ", layer " << k;
+  for (std::size_t k = 0; k < a.floats.size(); ++k)
+    EXPECT_TRUE(same_bits(a.floats[k], b.floats[k])) << what << ", layer " << k;
   EXPECT_TRUE(same_bits(a.mask, b.mask)) << what;
   EXPECT_EQ(a.geometry.origin_gx, b.geometry.origin_gx) << what;
   EXPECT_EQ(a.geometry.origin_gy, b.geometry.origin_gy) << what;

@@ -88,8 +88,8 @@ class CostMap {
     unknown_cost_ = static_cast<float>(cost_fn_(unknown));
     // The region update needs the unknown cells' cost to be left alone by inflation and by the
     // lethal normalization: finite, and not an obstacle source.
-    unknown_is_plain_ = std::isfinite(unknown_cost_) &&
-                        (!params_.inflate || unknown_cost_ < params_.inflation.obstacle_min_cost);
+    unknown_is_plain_ =
+        std::isfinite(unknown_cost_) && (!params_.inflate || unknown_cost_ < params_.inflation.obstacle_min_cost);
     dirty_ = CellRect::all(width, height);
   }
 

@@ -148,9 +148,7 @@ class NormalizedConvolution {
   }
 
   /// The cells apply(..., support) writes: `support` grown by radius_cells, clipped to the grid.
-  CellRect output_region(const CellRect& support) const {
-    return support.grown(params_.radius_cells, width_, height_);
-  }
+  CellRect output_region(const CellRect& support) const { return support.grown(params_.radius_cells, width_, height_); }
 
  private:
   void prepare_outputs(const Grid& height, const Grid& certainty, Grid& height_filled, Grid& certainty_filled) const {
@@ -165,8 +163,8 @@ class NormalizedConvolution {
   }
 
   // The sweep over region `o`, with c = 0 outside it.
-  NormalizedConvolutionStats run(const Grid& height, const Grid& certainty, Grid& height_filled,
-                                 Grid& certainty_filled, const CellRect& o) {
+  NormalizedConvolutionStats run(const Grid& height, const Grid& certainty, Grid& height_filled, Grid& certainty_filled,
+                                 const CellRect& o) {
     NormalizedConvolutionStats stats;
     const long cells = static_cast<long>(width_) * height_;
     if (o.empty()) {
@@ -211,8 +209,8 @@ class NormalizedConvolution {
       const Scalar* pc = prep_c_.data() + ((iy - o.y0) % (r + 1)) * padded + r;
       dispatch([&](auto radius) {
         column_and_finish<decltype(radius)::value>(pc, height.data() + at, min_support, observed_min,
-                                                   height_filled.data() + at, certainty_filled.data() + at, w,
-                                                   observed, filled);
+                                                   height_filled.data() + at, certainty_filled.data() + at, w, observed,
+                                                   filled);
       });
     }
     stats.invalid = invalid;
@@ -233,12 +231,18 @@ class NormalizedConvolution {
   template <typename Fn>
   void dispatch(Fn&& fn) const {
     switch (params_.radius_cells) {
-      case 1: return fn(std::integral_constant<int, 1>{});
-      case 2: return fn(std::integral_constant<int, 2>{});
-      case 3: return fn(std::integral_constant<int, 3>{});
-      case 4: return fn(std::integral_constant<int, 4>{});
-      case 5: return fn(std::integral_constant<int, 5>{});
-      default: return fn(std::integral_constant<int, 0>{});
+      case 1:
+        return fn(std::integral_constant<int, 1>{});
+      case 2:
+        return fn(std::integral_constant<int, 2>{});
+      case 3:
+        return fn(std::integral_constant<int, 3>{});
+      case 4:
+        return fn(std::integral_constant<int, 4>{});
+      case 5:
+        return fn(std::integral_constant<int, 5>{});
+      default:
+        return fn(std::integral_constant<int, 0>{});
     }
   }
 
@@ -425,8 +429,8 @@ class NormalizedConvolution {
 
 #if defined(__SSE2__)
   // The output rule for 4 cells from their column sums S' (s) and (G' * ch) (v).
-  static void finish4(__m128 s, __m128 v, __m128 weight, __m128 h, __m128 vmin, __m128 vobs, __m128 vscale,
-                      __m128 vnan, float* ho, float* co, __m128i& n_obs, __m128i& n_fill) {
+  static void finish4(__m128 s, __m128 v, __m128 weight, __m128 h, __m128 vmin, __m128 vobs, __m128 vscale, __m128 vnan,
+                      float* ho, float* co, __m128i& n_obs, __m128i& n_fill) {
     const __m128 support = _mm_mul_ps(s, vscale);
     const __m128 obs = _mm_cmpgt_ps(weight, vobs);
     const __m128 supported = _mm_cmpge_ps(support, vmin);
@@ -489,12 +493,12 @@ class NormalizedConvolution {
   int width_;
   int height_;
   std::vector<Scalar> kernel_;
-  std::vector<Scalar> taps_;             // g[k] / g[0], k = 0..r
-  Scalar centre_squared_ = Scalar(1);    // g[0]^2: S = S' g[0]^2
-  std::vector<Scalar> prep_c_, prep_ch_;  // weighted input rows, zero-padded (r + 1 of prep_c_)
-  std::vector<Scalar> ring_c_, ring_ch_;  // the last 2r + 1 rows convolved along x
-  std::vector<Scalar> zero_row_;          // stands for the rows outside the region
-  std::vector<Scalar> acc_c_, acc_ch_;    // column sums of one row (portable path)
+  std::vector<Scalar> taps_;                     // g[k] / g[0], k = 0..r
+  Scalar centre_squared_ = Scalar(1);            // g[0]^2: S = S' g[0]^2
+  std::vector<Scalar> prep_c_, prep_ch_;         // weighted input rows, zero-padded (r + 1 of prep_c_)
+  std::vector<Scalar> ring_c_, ring_ch_;         // the last 2r + 1 rows convolved along x
+  std::vector<Scalar> zero_row_;                 // stands for the rows outside the region
+  std::vector<Scalar> acc_c_, acc_ch_;           // column sums of one row (portable path)
   std::vector<const Scalar*> rows_c_, rows_ch_;  // the 2r + 1 rows of the current output row
 };
 
