@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
@@ -60,11 +61,33 @@ struct ScanStats {
   bool pose_valid = true;  ///< false: the pose was not finite; nothing was rasterized
 };
 
+namespace detail {
+
+/// Compile-time distance in floats between consecutive points of an Eigen float object whose
+/// points are contiguous groups (x, y, z[, w]) at a compile-time stride (a KITTI N x 4 row-major
+/// Map, an N x 3 matrix, a Matrix3Xf / Matrix4Xf ...); 0 for every other layout.
+template <typename Points>
+constexpr int packed_point_stride() {
+  if constexpr (kIsEigenDense<Points>) {
+    if constexpr (std::is_same_v<typename Points::Scalar, float> &&
+                  (static_cast<unsigned>(Points::Flags) & Eigen::DirectAccessBit) != 0 &&
+                  static_cast<int>(Points::InnerStrideAtCompileTime) == 1 &&
+                  static_cast<bool>(Points::IsRowMajor) == kEigenPointsAreRows<Points>) {
+      constexpr int stride = Points::OuterStrideAtCompileTime;
+      constexpr int coordinates = kEigenPointsAreRows<Points> ? Points::ColsAtCompileTime : Points::RowsAtCompileTime;
+      if constexpr (coordinates >= 3 && stride >= coordinates && stride <= 8) return stride;
+    }
+  }
+  return 0;
+}
+
+}  // namespace detail
+
 /// Algorithm 1 over any point range (see core/point_access.hpp for the accepted layouts).
 class ScanRasterizer {
  public:
-  static constexpr int kChunk = 256;
-  /// Added before the integer cast so that truncation is floor (see process_chunk).
+  static constexpr int kChunk = 512;
+  /// Added before the integer cast so that truncation is floor (see bin_cells_general).
   static constexpr std::int32_t kFloorOffset = 1 << 17;
 
   explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {}
@@ -87,21 +110,32 @@ class ScanRasterizer {
       return stats;
     }
     setup(rot, trans, out);
-    int k = 0;
-    for_each_point(points, [&](float x, float y, float z) {
-      x_[static_cast<std::size_t>(k)] = x;
-      y_[static_cast<std::size_t>(k)] = y;
-      z_[static_cast<std::size_t>(k)] = z;
-      if (++k == kChunk) {
-        process_chunk(kChunk, out, stats);
-        k = 0;
+    constexpr int kStride = detail::packed_point_stride<Points>();
+    if constexpr (kStride > 0) {
+      // Packed floats: pass 1 reads the cloud in place (no gather into the chunk buffers).
+      const float* base = points.data();
+      const auto count = static_cast<std::size_t>(point_count(points));
+      for (std::size_t first = 0; first < count; first += kChunk) {
+        const int n = static_cast<int>(std::min<std::size_t>(kChunk, count - first));
+        process_chunk<kStride>(base + first * kStride, n, out, stats);
       }
-    });
-    if (k > 0) process_chunk(k, out, stats);
+    } else {
+      int k = 0;
+      for_each_point(points, [&](float x, float y, float z) {
+        x_[static_cast<std::size_t>(k)] = x;
+        y_[static_cast<std::size_t>(k)] = y;
+        z_[static_cast<std::size_t>(k)] = z;
+        if (++k == kChunk) {
+          process_chunk<0>(nullptr, kChunk, out, stats);
+          k = 0;
+        }
+      });
+      if (k > 0) process_chunk<0>(nullptr, k, out, stats);
+    }
     stats.points_rejected = stats.points_in - stats.points_used;
     stats.points_outside_roi = stats.points_rejected - stats.points_invalid;
-    stats.cells_observed = out.observed_cells().size();
     stats.obstacle_cells = out.finalize(params_.obstacle_threshold_m);
+    stats.cells_observed = out.observed_cells().size();
     return stats;
   }
 
@@ -111,15 +145,20 @@ class ScanRasterizer {
     float r[9];
     float t[3];
     float radius_sq;
+    float lim;
     double inv_res;
+    double roi_gx0;         // ROI origin cell
+    double roi_gy0;
     double roi_gx0_offset;  // ROI origin cell - kFloorOffset
     double roi_gy0_offset;
     std::int32_t roi_size;
     std::int32_t n;
+    std::int32_t mask;  // N - 1
     std::int32_t sx0;
     std::int32_t sy0;
     std::int32_t discard;
     std::int32_t log2n;  // log2(N) when N is a power of two, else -1
+    bool radius_inside_square;
   };
 
   void setup(const Eigen::Matrix3f& rot, const Eigen::Vector3f& trans, const ScanLayers& out) {
@@ -128,15 +167,20 @@ class ScanRasterizer {
       frame_.t[row] = trans(row);
     }
     // Points beyond (R + 2) cells from the sensor are outside the ROI square anyway; clamping the
-    // radius there bounds the local cell values of pass 2 for any radius and resolution.
+    // radius there bounds the local cell values of the general binning for any radius and
+    // resolution.
     const double square_reach_m = (out.roi().size + 2.0) * out.resolution_m();
     const double radius_m = std::min(params_.roi_radius_m, square_reach_m);
     frame_.radius_sq = static_cast<float>(radius_m * radius_m);
+    frame_.lim = params_.max_abs_coordinate_m;
     frame_.inv_res = out.index().inv_resolution();
+    frame_.roi_gx0 = static_cast<double>(out.roi().origin_gx);
+    frame_.roi_gy0 = static_cast<double>(out.roi().origin_gy);
     frame_.roi_gx0_offset = static_cast<double>(out.roi().origin_gx - kFloorOffset);
     frame_.roi_gy0_offset = static_cast<double>(out.roi().origin_gy - kFloorOffset);
     frame_.roi_size = out.roi().size;
     frame_.n = out.size();
+    frame_.mask = out.size() - 1;
     frame_.sx0 = out.index().wrap(out.roi().origin_gx);
     frame_.sy0 = out.index().wrap(out.roi().origin_gy);
     frame_.discard = out.discard_index();
@@ -145,6 +189,12 @@ class ScanRasterizer {
       frame_.log2n = 0;
       while ((1 << frame_.log2n) < out.size()) ++frame_.log2n;
     }
+    // The sensor sits in local cell R/2 (± 1 for rounding); every point that passes the radius
+    // test is then within radius / res + 2 cells of it. With a 4-cell margin on both sides, such
+    // a point is always inside the ROI square, and the per-point square test is skipped.
+    const int half = out.roi().size / 2;
+    frame_.radius_inside_square = radius_m * frame_.inv_res + 4.0 < static_cast<double>(half) &&
+                                  radius_m * frame_.inv_res + 4.0 < static_cast<double>(out.roi().size - half);
   }
 
   static std::uint32_t bits_of(float v) {
@@ -158,15 +208,88 @@ class ScanRasterizer {
     return v;
   }
 
-  /// Pass 2, double: the local ROI cell floor(x / res) - roi_origin, then the storage index (or a
-  /// discard cell). Returns the number of points kept.
+  /// Pass 1, float: validate, transform, radius. Reads point k at src[k * kStride] (packed
+  /// cloud), or from the chunk buffers x_, y_, z_ when kStride is 0. Rejected points get the
+  /// sensor's (x, y) by a bit mask (not a select, which GCC does not vectorize), so pass 2 sees
+  /// bounded values only. Returns the number of invalid points.
+  template <int kStride>
+  std::int32_t transform_chunk(const float* src, int count) {
+    const Frame f = frame_;  // a local copy: stores cannot alias it, so the loop vectorizes
+    const std::uint32_t tx_bits = bits_of(f.t[0]);
+    const std::uint32_t ty_bits = bits_of(f.t[1]);
+    std::int32_t invalid = 0;
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      float px, py, pz;
+      if constexpr (kStride > 0) {
+        px = src[i * kStride];
+        py = src[i * kStride + 1];
+        pz = src[i * kStride + 2];
+      } else {
+        px = x_[i];
+        py = y_[i];
+        pz = z_[i];
+      }
+      // |c| <= lim is false for NaN and Inf: one comparison validates a coordinate. An all-zero
+      // point is a driver's "no return" (no real return has zero range) and is invalid too.
+      const std::int32_t valid = static_cast<std::int32_t>(std::abs(px) <= f.lim) &
+                                 static_cast<std::int32_t>(std::abs(py) <= f.lim) &
+                                 static_cast<std::int32_t>(std::abs(pz) <= f.lim) &
+                                 (static_cast<std::int32_t>(px != 0.0f) | static_cast<std::int32_t>(py != 0.0f) |
+                                  static_cast<std::int32_t>(pz != 0.0f));
+      const float wx = f.r[0] * px + f.r[1] * py + f.r[2] * pz + f.t[0];
+      const float wy = f.r[3] * px + f.r[4] * py + f.r[5] * pz + f.t[1];
+      const float wz = f.r[6] * px + f.r[7] * py + f.r[8] * pz + f.t[2];
+      const float dx = wx - f.t[0];
+      const float dy = wy - f.t[1];
+      const std::int32_t ok = valid & static_cast<std::int32_t>(dx * dx + dy * dy < f.radius_sq);
+      const std::uint32_t keep = 0u - static_cast<std::uint32_t>(ok);
+      wx_[i] = float_of((bits_of(wx) & keep) | (tx_bits & ~keep));
+      wy_[i] = float_of((bits_of(wy) & keep) | (ty_bits & ~keep));
+      zw_[i] = wz;
+      cell_[i] = ok;
+      invalid += 1 - valid;
+    }
+    return invalid;
+  }
+
+  /// Pass 2 when every point that passed the radius test is inside the ROI square (the usual
+  /// case: radius < half the ROI): the local cell floor(x / res) - roi_origin is >= 0, so an
+  /// integer cast is floor, and only the wrap and the discard of rejected points remain.
   template <bool kPowerOfTwo>
-  std::int32_t bin_cells(const Frame& frame, int count) {
-    const Frame f = frame;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
+  std::int32_t bin_cells_inside(int count) {
+    const Frame f = frame_;
     std::int32_t used = 0;
-    // The local ROI cell floor(x / res) - roi_origin. Adding kFloorOffset makes
-    // every value positive, so truncation is floor (an integer-cast floor that vectorizes; the
-    // offset costs < 1e-10 cell of rounding). |local| < 2 R + 4 < kFloorOffset by the radius clamp.
+    for (int k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const auto lx = static_cast<std::int32_t>(static_cast<double>(wx_[i]) * f.inv_res - f.roi_gx0);
+      const auto ly = static_cast<std::int32_t>(static_cast<double>(wy_[i]) * f.inv_res - f.roi_gy0);
+      std::int32_t cx = f.sx0 + lx;
+      std::int32_t cy = f.sy0 + ly;
+      if constexpr (kPowerOfTwo) {
+        cx &= f.mask;
+        cy &= f.mask;
+      } else {
+        cx -= f.n & -static_cast<std::int32_t>(cx >= f.n);
+        cy -= f.n & -static_cast<std::int32_t>(cy >= f.n);
+      }
+      const std::int32_t ok = cell_[i];
+      const std::int32_t discard = f.discard + (k & static_cast<std::int32_t>(ScanLayers::kDiscardCells - 1));
+      const std::int32_t row = kPowerOfTwo ? (cy << f.log2n) : cy * f.n;
+      cell_[i] = discard + ((row + cx - discard) & -ok);
+      used += ok;
+    }
+    return used;
+  }
+
+  /// Pass 2, general: also drops points outside the ROI square (a radius wider than the ROI).
+  /// Adding kFloorOffset makes every local cell positive, so truncation is floor (an
+  /// integer-cast floor that vectorizes; the offset costs < 1e-10 cell of rounding).
+  /// |local| < 2 R + 4 < kFloorOffset by the radius clamp.
+  template <bool kPowerOfTwo>
+  std::int32_t bin_cells_general(int count) {
+    const Frame f = frame_;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
+    std::int32_t used = 0;
     for (int k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
       const std::int32_t lx =
@@ -190,42 +313,17 @@ class ScanRasterizer {
     return used;
   }
 
-  void process_chunk(int count, ScanLayers& out, ScanStats& stats) {
-    const Frame f = frame_;
-    const float lim = params_.max_abs_coordinate_m;
-    const std::uint32_t tx_bits = bits_of(f.t[0]);
-    const std::uint32_t ty_bits = bits_of(f.t[1]);
-    std::int32_t invalid = 0;
-    // Pass 1, float: validate, transform, radius. Rejected points get the sensor's (x, y) by a bit
-    // mask (not a select, which GCC does not vectorize), so pass 2 sees bounded values only.
-    for (int k = 0; k < count; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      const float px = x_[i];
-      const float py = y_[i];
-      const float pz = z_[i];
-      // |c| <= lim is false for NaN and Inf: one comparison validates a coordinate. An all-zero
-      // point is a driver's "no return" (no real return has zero range) and is invalid too.
-      const std::int32_t valid = static_cast<std::int32_t>(std::abs(px) <= lim) &
-                                 static_cast<std::int32_t>(std::abs(py) <= lim) &
-                                 static_cast<std::int32_t>(std::abs(pz) <= lim) &
-                                 (static_cast<std::int32_t>(px != 0.0f) | static_cast<std::int32_t>(py != 0.0f) |
-                                  static_cast<std::int32_t>(pz != 0.0f));
-      const float wx = f.r[0] * px + f.r[1] * py + f.r[2] * pz + f.t[0];
-      const float wy = f.r[3] * px + f.r[4] * py + f.r[5] * pz + f.t[1];
-      const float wz = f.r[6] * px + f.r[7] * py + f.r[8] * pz + f.t[2];
-      const float dx = wx - f.t[0];
-      const float dy = wy - f.t[1];
-      const std::int32_t ok = valid & static_cast<std::int32_t>(dx * dx + dy * dy < f.radius_sq);
-      const std::uint32_t keep = 0u - static_cast<std::uint32_t>(ok);
-      wx_[i] = float_of((bits_of(wx) & keep) | (tx_bits & ~keep));
-      wy_[i] = float_of((bits_of(wy) & keep) | (ty_bits & ~keep));
-      zw_[i] = wz;
-      cell_[i] = ok;
-      invalid += 1 - valid;
+  template <int kStride>
+  void process_chunk(const float* src, int count, ScanLayers& out, ScanStats& stats) {
+    const std::int32_t invalid = transform_chunk<kStride>(src, count);
+    // A power-of-two N uses a mask and a shift, because SSE2 has no 32-bit vector multiply
+    // (measured: the emulated multiply was ~15% of the front end).
+    std::int32_t used;
+    if (frame_.radius_inside_square) {
+      used = frame_.log2n >= 0 ? bin_cells_inside<true>(count) : bin_cells_inside<false>(count);
+    } else {
+      used = frame_.log2n >= 0 ? bin_cells_general<true>(count) : bin_cells_general<false>(count);
     }
-    // Pass 2 (see bin_cells); a power-of-two N uses a shift for the row offset, because SSE2 has
-    // no 32-bit vector multiply (measured: the emulated multiply was ~15% of the front end).
-    const std::int32_t used = f.log2n >= 0 ? bin_cells<true>(f, count) : bin_cells<false>(f, count);
     out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(count));
     stats.points_in += static_cast<std::size_t>(count);
     stats.points_used += static_cast<std::size_t>(used);
