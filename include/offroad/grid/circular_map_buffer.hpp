@@ -24,12 +24,18 @@
 /// recognised as cleared when they leave the window: the ROI clear applies to all n scans at a
 /// cost independent of n.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <vector>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
@@ -93,11 +99,11 @@ class CircularMapBuffer {
       : params_((params.validate(), params)),
         counts_(params.grid, std::uint16_t{0}),
         sums_(params.grid, CellSums{}),
-        stamps_(params.grid, std::int64_t{-1}),
         ring_(static_cast<std::size_t>(params.scans)) {
     require(static_cast<double>(params.scans) * (params.rebase_interval_scans + 2.0 * params.scans) < 2.0e9,
             "rebase_interval_scans", "scans * (rebase_interval_scans + 2 scans) must stay below 2e9");
-    for (Slot& slot : ring_) slot.records.reserve(counts_.index().cell_count());
+    // Default-initialized (trivial records): the pages are committed only as scans fill them.
+    for (Slot& slot : ring_) slot.records.reset(new Record[counts_.index().cell_count()]);
   }
 
   const CircularMapBufferParams& params() const { return params_; }
@@ -119,17 +125,17 @@ class CircularMapBuffer {
     if (!index().accepts(x) || !index().accepts(y)) return std::nullopt;
     const RoiWindow window = index().roi_centred_on(x, y, roi().size);
     counts_.move_roi_to_window(window, std::uint16_t{0});
-    sums_.move_roi_to_window(window, CellSums{});
-    return stamps_.move_roi_to_window(window, newest_);
+    CellSums cleared{};
+    cleared.stamp = newest_;
+    return sums_.move_roi_to_window(window, cleared);
   }
 
   /// Forgets every scan.
   void clear() {
     counts_.clear();
     sums_.clear();
-    stamps_.clear();
     for (Slot& slot : ring_) {
-      slot.records.clear();
+      slot.count = 0;
       slot.scan = -1;
     }
     newest_ = -1;
@@ -152,21 +158,22 @@ class CircularMapBuffer {
     Slot& slot = ring_[static_cast<std::size_t>(t % params_.scans)];
     std::uint16_t* counts = counts_.data();
     CellSums* sums = sums_.data();
-    const std::int64_t* stamps = stamps_.data();
 
     if (slot.scan >= 0) {
       const auto j = static_cast<std::int32_t>(slot.scan - base_);
       const double jd = j;
-      const Record* records = slot.records.data();
-      const std::size_t count = slot.records.size();
+      const Record* records = slot.records.get();
+      const std::size_t count = slot.count;
       for (std::size_t k = 0; k < count; ++k) {
         const Record& r = records[k];
-        if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums, stamps);
+        if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums);
         const auto i = static_cast<std::size_t>(r.cell);
-        if (stamps[i] >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
         CellSums& c = sums[i];
+        if (c.stamp >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
         if (--counts[i] == 0) {
+          const std::int64_t stamp = c.stamp;
           c = CellSums{};  // exact zero: no drift survives an empty cell
+          c.stamp = stamp;
         } else {
           c.index_sum -= j;
           c.obstacles -= r.obstacle;
@@ -180,23 +187,32 @@ class CircularMapBuffer {
       }
     }
 
-    slot.records.clear();
     slot.scan = t;
     const auto j = static_cast<std::int32_t>(t - base_);
     const double jd = j;
     const RoiWindow& window = roi();
     const bool same_roi = scan.roi() == window;
     const CellList observed = scan.observed_cells();
+    Record* out = slot.records.get();
+    std::size_t added = 0;
     for (std::size_t k = 0; k < observed.count; ++k) {
       const std::int32_t cell = observed.data[k];
-      if (k + kPrefetchAhead < observed.count) prefetch_cell(observed.data[k + kPrefetchAhead], counts, sums, nullptr);
+      if (k + kPrefetchAhead < observed.count) {
+        const std::int32_t ahead = observed.data[k + kPrefetchAhead];
+        prefetch_cell(ahead, counts, sums);
+        prefetch_read(&scan.at_storage(ahead));
+      }
       if (!same_roi && !window.contains(scan.global_x_of(cell), scan.global_y_of(cell))) {
         ++stats.cells_outside_roi;
         continue;
       }
       const ScanCell& h = scan.at_storage(cell);
       const std::int32_t obstacle = h.obstacle > 0.0f ? 1 : 0;
-      slot.records.push_back(Record{cell, h.max_height_m, h.min_height_m, obstacle});
+      Record& r = out[added++];
+      r.cell = cell;
+      r.max_height_m = h.max_height_m;
+      r.min_height_m = h.min_height_m;
+      r.obstacle = obstacle;
       const auto i = static_cast<std::size_t>(cell);
       CellSums& c = sums[i];
       ++counts[i];
@@ -208,7 +224,8 @@ class CircularMapBuffer {
       c.min_sum += h.min_height_m;
       c.min_index_sum += jd * h.min_height_m;
     }
-    stats.cells_added = slot.records.size();
+    slot.count = added;
+    stats.cells_added = added;
     newest_ = t;
     return stats;
   }
@@ -256,9 +273,11 @@ class CircularMapBuffer {
  private:
   static constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-  /// Sums of one cell (the count A of certainty lives in the separate 2-byte counts_ layer).
-  /// Index sums use scan indices relative to base_; integer sums are exact.
-  struct CellSums {
+  /// Sums of one cell (the count A of certainty lives in the separate 2-byte counts_ layer),
+  /// and the stamp of the ROI clear. Index sums use scan indices relative to base_; integer sums
+  /// are exact. One cache line per cell: a push or a fuse touches exactly one line of it (a
+  /// 48-byte cell straddled two lines half of the time, and the stamp lived in another array).
+  struct alignas(64) CellSums {
     double max_sum = 0;  // A, B for max height
     double max_index_sum = 0;
     double min_sum = 0;  // A, B for min height
@@ -267,20 +286,26 @@ class CircularMapBuffer {
     std::int32_t obstacles = 0;           // A for obstacle
     std::int32_t obstacle_index_sum = 0;  // B for obstacle
     std::int32_t unused = 0;
+    std::int64_t stamp = -1;  // newest scan index when the cell last left the ROI
   };
   /// The cells of a push are scattered over the map: prefetching a few records ahead overlaps
   /// their cache misses (measured: push is latency-bound without it).
   static constexpr std::size_t kPrefetchAhead = 16;
 
-  static void prefetch_cell(std::int32_t cell, const std::uint16_t* counts, const CellSums* sums,
-                            const std::int64_t* stamps) {
+  static void prefetch_cell(std::int32_t cell, const std::uint16_t* counts, const CellSums* sums) {
 #if defined(__GNUC__) || defined(__clang__)
     const auto i = static_cast<std::size_t>(cell);
     __builtin_prefetch(counts + i, 1);
     __builtin_prefetch(sums + i, 1);
-    if (stamps != nullptr) __builtin_prefetch(stamps + i, 0);
 #else
-    (void)cell, (void)counts, (void)sums, (void)stamps;
+    (void)cell, (void)counts, (void)sums;
+#endif
+  }
+  static void prefetch_read(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(p, 0);
+#else
+    (void)p;
 #endif
   }
   struct Record {
@@ -290,7 +315,8 @@ class CircularMapBuffer {
     std::int32_t obstacle;
   };
   struct Slot {
-    std::vector<Record> records;
+    std::unique_ptr<Record[]> records;  // N² slots; the first `count` hold the scan
+    std::size_t count = 0;
     std::int64_t scan = -1;
   };
   /// w(j) = w0 + (j - base_) for the scans of the window; total = Σ w over the scans held.
@@ -321,35 +347,61 @@ class CircularMapBuffer {
     obstacle = static_cast<float>(static_cast<double>(w.w0 * s.obstacles + s.obstacle_index_sum) * inv);
   }
 
+  /// One row segment: the defaults (NaN, NaN, 0, 0) are stored for the whole segment with plain
+  /// vector fills, then only the observed cells are overwritten. The observed cells of each group
+  /// of 16 come as a bit mask of the 2-byte counts, walked with count-trailing-zeros, so the
+  /// per-cell "observed?" branch (unpredictable inside the scanned disc) is gone and the 64-byte
+  /// sums are read only where there is data.
   static void fuse_row(const std::uint16_t* counts, const CellSums* sums, const Weights& w, int width, float* max_h,
                        float* min_h, float* certainty, float* obstacle) {
-    constexpr int kRun = 8;
-    int k = 0;
-    while (k < width) {
-      std::uint64_t any = 0;
-      const int end = k + kRun <= width ? k + kRun : width;
-      for (int q = k; q < end; ++q) any |= counts[q];
-      if (any == 0) {
-        for (int q = k; q < end; ++q) {
-          max_h[q] = kNaN;
-          min_h[q] = kNaN;
-          certainty[q] = 0.0f;
-          obstacle[q] = 0.0f;
-        }
+    const auto n = static_cast<std::size_t>(width);
+    std::fill_n(max_h, n, kNaN);
+    std::fill_n(min_h, n, kNaN);
+    std::fill_n(certainty, n, 0.0f);
+    std::fill_n(obstacle, n, 0.0f);
+    constexpr int kGroup = 16;
+    for (int k = 0; k < width; k += kGroup) {
+      const int end = k + kGroup <= width ? k + kGroup : width;
+      std::uint32_t mask = 0;
+      if (end - k == kGroup) {
+        mask = observed_mask16(counts + k);
       } else {
-        for (int q = k; q < end; ++q) {
-          if (counts[q] == 0) {
-            max_h[q] = kNaN;
-            min_h[q] = kNaN;
-            certainty[q] = 0.0f;
-            obstacle[q] = 0.0f;
-          } else {
-            fuse_cell(counts[q], sums[q], w, max_h[q], min_h[q], certainty[q], obstacle[q]);
-          }
-        }
+        for (int q = k; q < end; ++q) mask |= static_cast<std::uint32_t>(counts[q] != 0) << (q - k);
       }
-      k = end;
+      while (mask != 0) {
+        const int q = k + lowest_bit(mask);
+        mask &= mask - 1;
+        fuse_cell(counts[q], sums[q], w, max_h[q], min_h[q], certainty[q], obstacle[q]);
+      }
     }
+  }
+
+  /// Bit q set when counts[q] != 0, q in [0, 16).
+  static std::uint32_t observed_mask16(const std::uint16_t* counts) {
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i lo = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts)), zero);
+    const __m128i hi = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + 8)), zero);
+    return ~static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_packs_epi16(lo, hi))) & 0xffffu;
+#else
+    std::uint32_t mask = 0;
+    for (int q = 0; q < 16; ++q) mask |= static_cast<std::uint32_t>(counts[q] != 0) << q;
+    return mask;
+#endif
+  }
+
+  /// Index of the lowest set bit (mask != 0).
+  static int lowest_bit(std::uint32_t mask) {
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_ctz(mask);
+#else
+    int b = 0;
+    while ((mask & 1u) == 0) {
+      mask >>= 1;
+      ++b;
+    }
+    return b;
+#endif
   }
 
   /// Moves the scan index origin to `new_base`: B -= (new_base - base) A in every cell.
@@ -372,7 +424,6 @@ class CircularMapBuffer {
   CircularMapBufferParams params_;
   WrappingGridMap<std::uint16_t> counts_;  // A for certainty: observations of the cell in the window
   WrappingGridMap<CellSums> sums_;
-  WrappingGridMap<std::int64_t> stamps_;  // newest scan index when the cell last left the ROI
   std::vector<Slot> ring_;
   std::int64_t newest_ = -1;
   std::int64_t base_ = 0;
