@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -109,6 +110,7 @@ void expect_matches(const Reference& ref, const ScanLayers& layers, const offroa
 TEST(ScanRasterizer, MatchesBruteForceOnRandomCloudsAndPoses) {
   const std::uint64_t seed = 31337;
   OFFROAD_PRINT_SEED(seed);
+  std::printf("[ rasterizer ] AVX2 build of the loops: %s\n", ScanRasterizer().uses_avx2() ? "used" : "not used");
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> coord(-40.0f, 40.0f);
   std::uniform_real_distribution<float> height(-3.0f, 3.0f);
@@ -144,6 +146,17 @@ TEST(ScanRasterizer, MatchesBruteForceOnRandomCloudsAndPoses) {
     const Reference ref = brute_force(cloud, pose, grid, params);
     expect_matches(ref, layers, stats, params, count);
     EXPECT_GT(stats.points_invalid, 0u);
+    // The baseline (SSE2) build of the loops, on the packed cloud and through the gathering path
+    // (a range of points), gives the same cells as the AVX2 build used above where the CPU has it.
+    ScanRasterizerParams baseline = params;
+    baseline.use_avx2_if_available = false;
+    ScanRasterizer plain(baseline);
+    EXPECT_FALSE(plain.uses_avx2());
+    std::vector<Eigen::Vector3f> listed;
+    for (Eigen::Index i = 0; i < cloud.rows(); ++i) listed.emplace_back(cloud(i, 0), cloud(i, 1), cloud(i, 2));
+    ScanLayers packed_layers(grid), listed_layers(grid);
+    expect_matches(ref, packed_layers, plain.rasterize(cloud, pose, packed_layers), params, count);
+    expect_matches(ref, listed_layers, rasterizer.rasterize(listed, pose, listed_layers), params, count);
     // A second scan into the same layers starts fresh (only the cells of the first are reset).
     const auto pose2 = pose_from(place(rng), place(rng), 0.0, 0.0, 0.1, 1.0);
     const auto stats2 = rasterizer.rasterize(cloud, pose2, layers);

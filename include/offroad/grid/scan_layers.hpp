@@ -57,7 +57,7 @@ class ScanLayers {
     }
     observed_.assign(index_.cell_count() + 1, 0);
     sorted_.assign(index_.cell_count() + 1, 0);
-    row_starts_.assign(static_cast<std::size_t>(index_.size()) + 1, 0);
+    row_starts_.assign(static_cast<std::size_t>(index_.size()) + 1, 0u);
   }
 
   const WrapIndex& index() const { return index_; }
@@ -107,7 +107,9 @@ class ScanLayers {
       const std::int32_t c = cells[k];
       ScanCell& h = cells_data[c];
       observed[n_observed] = c;
-      n_observed += static_cast<std::size_t>(h.max_height_m == kEmptyMax);
+      // Only the empty marker -inf is below lowest(); the discard cells hold +inf and a NaN is
+      // never stored, so this is the "first point in the cell" test in one compare.
+      n_observed += static_cast<std::size_t>(h.max_height_m < std::numeric_limits<float>::lowest());
       h.max_height_m = std::max(h.max_height_m, z[k]);
       h.min_height_m = std::min(h.min_height_m, z[k]);
     }
@@ -125,18 +127,21 @@ class ScanLayers {
   }
 
   /// Completes the scan: certainty = 1 in every observed cell, obstacle = 1 where
-  /// max - min > obstacle_threshold_m. Returns the number of obstacle cells.
+  /// max - min > obstacle_threshold_m, and observed_cells() ordered by storage row (see
+  /// sort_observed_by_row). Returns the number of obstacle cells.
   std::size_t finalize(float obstacle_threshold_m) {
-    sort_observed_by_row();
-    std::size_t obstacles = 0;
-    for (const std::int32_t c : observed_cells()) {
-      const auto i = static_cast<std::size_t>(c);
-      ScanCell& cell = cells_[i];
-      const bool is_obstacle = cell.max_height_m - cell.min_height_m > obstacle_threshold_m;
+    std::uint32_t obstacles = 0;
+    const float threshold = obstacle_threshold_m;
+    ScanCell* cells = cells_.data();
+    // The row sort's scatter pass visits every observed cell once: finalize it there, branch-free
+    // (the obstacle flag is unpredictable; a branch on it cost more than the whole pass).
+    sort_observed_by_row([&](std::int32_t c) {
+      ScanCell& cell = cells[static_cast<std::size_t>(c)];
+      const auto is_obstacle = static_cast<std::uint32_t>(cell.max_height_m - cell.min_height_m > threshold);
       cell.certainty = 1.0f;
-      cell.obstacle = is_obstacle ? 1.0f : 0.0f;
-      obstacles += static_cast<std::size_t>(is_obstacle);
-    }
+      cell.obstacle = static_cast<float>(is_obstacle);
+      obstacles += is_obstacle;
+    });
     obstacle_cells_ = obstacles;
     finalized_ = true;
     return obstacles;
@@ -145,14 +150,7 @@ class ScanLayers {
   /// the list (CircularMapBuffer::push, and the expiry of the scan n pushes later) then sweep
   /// memory forwards instead of jumping around the map.
   void sort_observed_by_row() {
-    if (index_.power_of_two()) {
-      int shift = 0;
-      while ((1 << shift) < index_.size()) ++shift;
-      sort_observed([shift](std::int32_t c) { return static_cast<std::size_t>(c >> shift); });
-    } else {
-      const std::int32_t n = index_.size();
-      sort_observed([n](std::int32_t c) { return static_cast<std::size_t>(c / n); });
-    }
+    sort_observed_by_row([](std::int32_t) {});
   }
 
   /// True once finalize() ran after the last change.
@@ -231,20 +229,39 @@ class ScanLayers {
   std::vector<ScanCell> cells_;         // N² + the discard cells; 16 bytes per cell, one line per touch
   std::vector<std::int32_t> observed_;  // N² + 1 slots; the first observed_count_ are in use
   std::size_t observed_count_ = 0;
-  template <typename RowOf>
-  void sort_observed(RowOf row_of) {
-    std::fill(row_starts_.begin(), row_starts_.end(), 0);
-    for (std::size_t k = 0; k < observed_count_; ++k) ++row_starts_[row_of(observed_[k]) + 1];
-    for (std::size_t r = 0; r + 1 < row_starts_.size(); ++r) row_starts_[r + 1] += row_starts_[r];
-    for (std::size_t k = 0; k < observed_count_; ++k) {
-      const std::int32_t c = observed_[k];
-      sorted_[row_starts_[row_of(c)]++] = c;
+  /// The counting sort by row; `visit(cell)` runs on every observed cell in its scatter pass.
+  template <typename Visit>
+  void sort_observed_by_row(Visit&& visit) {
+    if (index_.power_of_two()) {
+      int shift = 0;
+      while ((1 << shift) < index_.size()) ++shift;
+      sort_observed([shift](std::int32_t c) { return static_cast<std::size_t>(c >> shift); }, visit);
+    } else {
+      const std::int32_t n = index_.size();
+      sort_observed([n](std::int32_t c) { return static_cast<std::size_t>(c / n); }, visit);
+    }
+  }
+  template <typename RowOf, typename Visit>
+  void sort_observed(RowOf row_of, Visit& visit) {
+    // Locals, so that the stores through the arrays cannot make the compiler reload the members.
+    const std::size_t count = observed_count_;
+    const std::int32_t* observed = observed_.data();
+    std::int32_t* sorted = sorted_.data();
+    std::uint32_t* starts = row_starts_.data();
+    const std::size_t rows = row_starts_.size();
+    std::fill(starts, starts + rows, 0u);
+    for (std::size_t k = 0; k < count; ++k) ++starts[row_of(observed[k]) + 1];
+    for (std::size_t r = 0; r + 1 < rows; ++r) starts[r + 1] += starts[r];
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::int32_t c = observed[k];
+      sorted[starts[row_of(c)]++] = c;
+      visit(c);
     }
     observed_.swap(sorted_);
   }
 
   std::vector<std::int32_t> sorted_;     // scratch of sort_observed_by_row()
-  std::vector<std::size_t> row_starts_;  // N + 1 bucket offsets
+  std::vector<std::uint32_t> row_starts_;  // N + 1 bucket offsets
   bool finalized_ = false;
   std::size_t obstacle_cells_ = 0;
 };

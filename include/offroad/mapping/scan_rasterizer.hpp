@@ -29,6 +29,20 @@
 #include "offroad/grid/grid_index.hpp"
 #include "offroad/grid/scan_layers.hpp"
 
+// The AVX2 build of the hot loops: GCC and Clang on x86-64 when the baseline is below AVX2.
+#if !defined(OFFROAD_SCAN_AVX2_DISPATCH)
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__AVX2__)
+#define OFFROAD_SCAN_AVX2_DISPATCH 1
+#else
+#define OFFROAD_SCAN_AVX2_DISPATCH 0
+#endif
+#endif
+#if defined(__GNUC__) || defined(__clang__)
+#define OFFROAD_SCAN_INLINE __attribute__((always_inline)) inline
+#else
+#define OFFROAD_SCAN_INLINE inline
+#endif
+
 namespace offroad {
 
 /// Configuration of a ScanRasterizer.
@@ -39,6 +53,11 @@ struct ScanRasterizerParams {
   float obstacle_threshold_m = 0.5f;
   /// Sensor-frame coordinates beyond ±this are absurd (a lidar reports < 300 m) and skipped.
   float max_abs_coordinate_m = 1000.0f;
+  /// On x86-64 builds without -mavx2, run the per-point loops in a second, AVX2 build of the same
+  /// code when the CPU has AVX2 (checked once, at construction). The arithmetic is the same
+  /// operations in the same order (no FMA), so the results are bit-identical; false always runs
+  /// the baseline (SSE2) build.
+  bool use_avx2_if_available = true;
 
   void validate() const {
     require(std::isfinite(roi_radius_m) && roi_radius_m > 0.0, "roi_radius_m", "must be finite and > 0");
@@ -90,9 +109,15 @@ class ScanRasterizer {
   /// Added before the integer cast so that truncation is floor (see bin_cells_general).
   static constexpr std::int32_t kFloorOffset = 1 << 17;
 
-  explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {}
+  explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {
+#if OFFROAD_SCAN_AVX2_DISPATCH
+    avx2_ = params_.use_avx2_if_available && __builtin_cpu_supports("avx2");
+#endif
+  }
 
   const ScanRasterizerParams& params() const { return params_; }
+  /// True when the per-point loops run in the AVX2 build (see use_avx2_if_available).
+  bool uses_avx2() const { return avx2_; }
 
   /// Resets `out` to a fresh scan centred on the sensor's (x, y), rasterizes `points` (sensor
   /// frame) with `sensor_to_world`, and finalizes certainty and obstacle. No allocation.
@@ -213,7 +238,7 @@ class ScanRasterizer {
   /// sensor's (x, y) by a bit mask (not a select, which GCC does not vectorize), so pass 2 sees
   /// bounded values only. Returns the number of invalid points.
   template <int kStride>
-  std::int32_t transform_chunk(const float* src, int count) {
+  OFFROAD_SCAN_INLINE std::int32_t transform_chunk(const float* src, int count) {
     const Frame f = frame_;  // a local copy: stores cannot alias it, so the loop vectorizes
     const std::uint32_t tx_bits = bits_of(f.t[0]);
     const std::uint32_t ty_bits = bits_of(f.t[1]);
@@ -255,9 +280,10 @@ class ScanRasterizer {
 
   /// Pass 2 when every point that passed the radius test is inside the ROI square (the usual
   /// case: radius < half the ROI): the local cell floor(x / res) - roi_origin is >= 0, so an
-  /// integer cast is floor, and only the wrap and the discard of rejected points remain.
+  /// integer cast is floor, and only the wrap and the discard of rejected points remain. (Fusing
+  /// it with pass 1 measured slower: the merged loop runs out of vector registers.)
   template <bool kPowerOfTwo>
-  std::int32_t bin_cells_inside(int count) {
+  OFFROAD_SCAN_INLINE std::int32_t bin_cells_inside(int count) {
     const Frame f = frame_;
     std::int32_t used = 0;
     for (int k = 0; k < count; ++k) {
@@ -287,7 +313,7 @@ class ScanRasterizer {
   /// integer-cast floor that vectorizes; the offset costs < 1e-10 cell of rounding).
   /// |local| < 2 R + 4 < kFloorOffset by the radius clamp.
   template <bool kPowerOfTwo>
-  std::int32_t bin_cells_general(int count) {
+  OFFROAD_SCAN_INLINE std::int32_t bin_cells_general(int count) {
     const Frame f = frame_;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
     std::int32_t used = 0;
     for (int k = 0; k < count; ++k) {
@@ -315,9 +341,29 @@ class ScanRasterizer {
 
   template <int kStride>
   void process_chunk(const float* src, int count, ScanLayers& out, ScanStats& stats) {
-    const std::int32_t invalid = transform_chunk<kStride>(src, count);
+#if OFFROAD_SCAN_AVX2_DISPATCH
+    if (avx2_) {
+      process_chunk_avx2<kStride>(src, count, out, stats);
+      return;
+    }
+#endif
+    process_chunk_impl<kStride>(src, count, out, stats);
+  }
+#if OFFROAD_SCAN_AVX2_DISPATCH
+  /// The same loops compiled for AVX2 (8 floats / 4 doubles per instruction; no FMA, so the
+  /// rounding is that of the baseline build).
+  template <int kStride>
+  __attribute__((target("avx2"))) void process_chunk_avx2(const float* src, int count, ScanLayers& out,
+                                                          ScanStats& stats) {
+    process_chunk_impl<kStride>(src, count, out, stats);
+  }
+#endif
+
+  template <int kStride>
+  OFFROAD_SCAN_INLINE void process_chunk_impl(const float* src, int count, ScanLayers& out, ScanStats& stats) {
     // A power-of-two N uses a mask and a shift, because SSE2 has no 32-bit vector multiply
     // (measured: the emulated multiply was ~15% of the front end).
+    const std::int32_t invalid = transform_chunk<kStride>(src, count);
     std::int32_t used;
     if (frame_.radius_inside_square) {
       used = frame_.log2n >= 0 ? bin_cells_inside<true>(count) : bin_cells_inside<false>(count);
@@ -331,6 +377,7 @@ class ScanRasterizer {
   }
 
   ScanRasterizerParams params_;
+  bool avx2_ = false;
   Frame frame_{};
   alignas(64) std::array<float, kChunk> x_{};
   alignas(64) std::array<float, kChunk> y_{};
