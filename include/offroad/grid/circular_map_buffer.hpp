@@ -290,7 +290,7 @@ class CircularMapBuffer {
   };
   /// The cells of a push are scattered over the map: prefetching a few records ahead overlaps
   /// their cache misses (measured: push is latency-bound without it).
-  static constexpr std::size_t kPrefetchAhead = 16;
+  static constexpr std::size_t kPrefetchAhead = 32;
 
   static void prefetch_cell(std::int32_t cell, const std::uint16_t* counts, const CellSums* sums) {
 #if defined(__GNUC__) || defined(__clang__)
