@@ -260,7 +260,7 @@ class ScanLayers {
     observed_.swap(sorted_);
   }
 
-  std::vector<std::int32_t> sorted_;     // scratch of sort_observed_by_row()
+  std::vector<std::int32_t> sorted_;       // scratch of sort_observed_by_row()
   std::vector<std::uint32_t> row_starts_;  // N + 1 bucket offsets
   bool finalized_ = false;
   std::size_t obstacle_cells_ = 0;

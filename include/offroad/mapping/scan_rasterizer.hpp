@@ -172,7 +172,7 @@ class ScanRasterizer {
     float radius_sq;
     float lim;
     double inv_res;
-    double roi_gx0;         // ROI origin cell
+    double roi_gx0;  // ROI origin cell
     double roi_gy0;
     double roi_gx0_offset;  // ROI origin cell - kFloorOffset
     double roi_gy0_offset;
@@ -389,3 +389,5 @@ class ScanRasterizer {
 };
 
 }  // namespace offroad
+
+#undef OFFROAD_SCAN_INLINE
