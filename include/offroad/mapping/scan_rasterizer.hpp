@@ -37,6 +37,9 @@
 #define OFFROAD_SCAN_AVX2_DISPATCH 0
 #endif
 #endif
+#if OFFROAD_SCAN_AVX2_DISPATCH
+#include <immintrin.h>
+#endif
 #if defined(__GNUC__) || defined(__clang__)
 #define OFFROAD_SCAN_INLINE __attribute__((always_inline)) inline
 #else
@@ -99,6 +102,53 @@ constexpr int packed_point_stride() {
   }
   return 0;
 }
+
+#if OFFROAD_SCAN_AVX2_DISPATCH
+/// For each 8-bit mask m: the lanes whose bit is set, in order (then zeros), and how many.
+struct LeftPackTable {
+  std::int32_t lanes[256][8];
+  std::uint8_t count[256];
+};
+constexpr LeftPackTable make_left_pack_table() {
+  LeftPackTable t{};
+  for (int m = 0; m < 256; ++m) {
+    int c = 0;
+    for (int b = 0; b < 8; ++b) {
+      if ((m & (1 << b)) != 0) t.lanes[m][c++] = b;
+    }
+    t.count[m] = static_cast<std::uint8_t>(c);
+  }
+  return t;
+}
+inline constexpr LeftPackTable kLeftPack = make_left_pack_table();
+
+/// Keeps, in order and in place, the (cell, z) pairs with cell < limit (the points used; the
+/// discard cells are >= limit). Returns how many were kept.
+__attribute__((target("avx2"))) inline int left_pack_avx2(std::int32_t* cells, float* z, int count,
+                                                          std::int32_t limit) {
+  const __m256i lim = _mm256_set1_epi32(limit);
+  int out = 0;
+  int k = 0;
+  // Stores land at out <= k: they overwrite only lanes already loaded.
+  for (; k + 8 <= count; k += 8) {
+    const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cells + k));
+    const __m256 h = _mm256_loadu_ps(z + k);
+    const int m = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(lim, c)));
+    const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kLeftPack.lanes[m]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(cells + out), _mm256_permutevar8x32_epi32(c, lanes));
+    _mm256_storeu_ps(z + out, _mm256_permutevar8x32_ps(h, lanes));
+    out += kLeftPack.count[m];
+  }
+  for (; k < count; ++k) {
+    const std::int32_t c = cells[k];
+    const float h = z[k];
+    cells[out] = c;
+    z[out] = h;
+    out += static_cast<int>(c < limit);
+  }
+  return out;
+}
+#endif
 
 }  // namespace detail
 
@@ -347,7 +397,7 @@ class ScanRasterizer {
       return;
     }
 #endif
-    process_chunk_impl<kStride>(src, count, out, stats);
+    process_chunk_impl<kStride, false>(src, count, out, stats);
   }
 #if OFFROAD_SCAN_AVX2_DISPATCH
   /// The same loops compiled for AVX2 (8 floats / 4 doubles per instruction; no FMA, so the
@@ -355,11 +405,11 @@ class ScanRasterizer {
   template <int kStride>
   __attribute__((target("avx2"))) void process_chunk_avx2(const float* src, int count, ScanLayers& out,
                                                           ScanStats& stats) {
-    process_chunk_impl<kStride>(src, count, out, stats);
+    process_chunk_impl<kStride, true>(src, count, out, stats);
   }
 #endif
 
-  template <int kStride>
+  template <int kStride, bool kLeftPack>
   OFFROAD_SCAN_INLINE void process_chunk_impl(const float* src, int count, ScanLayers& out, ScanStats& stats) {
     // A power-of-two N uses a mask and a shift, because SSE2 has no 32-bit vector multiply
     // (measured: the emulated multiply was ~15% of the front end).
@@ -370,7 +420,18 @@ class ScanRasterizer {
     } else {
       used = frame_.log2n >= 0 ? bin_cells_general<true>(count) : bin_cells_general<false>(count);
     }
-    out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(count));
+    int accumulated = count;
+#if OFFROAD_SCAN_AVX2_DISPATCH
+    // AVX2 only: when many points of the chunk were rejected, drop them before the scalar max /
+    // min update (8 at a time, a table permute) instead of sending them to the discard cells.
+    // With few rejects the pack costs more than it saves (measured on the real scan: +7%).
+    if constexpr (kLeftPack) {
+      if (5 * (count - used) > 2 * count) {
+        accumulated = detail::left_pack_avx2(cell_.data(), zw_.data(), count, frame_.discard);
+      }
+    }
+#endif
+    out.accumulate(cell_.data(), zw_.data(), static_cast<std::size_t>(accumulated));
     stats.points_in += static_cast<std::size_t>(count);
     stats.points_used += static_cast<std::size_t>(used);
     stats.points_invalid += static_cast<std::size_t>(invalid);
