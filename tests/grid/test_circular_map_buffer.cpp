@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <optional>
@@ -272,6 +273,73 @@ TEST(CircularMapBuffer, SingleScanRingEqualsTheLastScan) {
         }
       }
     }
+  }
+}
+
+// fuse_centred restores the defaults only where the previous fuse into the same FusedLayers
+// wrote data: an output reused across scans, moves, seam crossings, jumps and clear() must equal,
+// bit for bit, one fused from scratch.
+TEST(CircularMapBuffer, ReusedOutputEqualsAFreshOne) {
+  const std::uint64_t seed = 8086;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  CircularMapBufferParams params;
+  params.grid.size_cells = 48;
+  params.grid.roi_size_cells = 40;
+  params.grid.resolution_m = 0.25;
+  params.scans = 3;
+  CircularMapBuffer buffer(params);
+  ScanLayers scan(params.grid);
+  std::uniform_real_distribution<double> step(-1.5, 1.5);
+  std::uniform_real_distribution<double> coin(0.0, 1.0);
+  std::uniform_real_distribution<float> height(-2.0f, 2.0f);
+  const auto same_bits = [](const offroad::GridArray<float>& a, const offroad::GridArray<float>& b) {
+    return a.size() == b.size() &&
+           std::memcmp(a.data(), b.data(), sizeof(float) * static_cast<std::size_t>(a.size())) == 0;
+  };
+  FusedLayers kept;
+  double x = 0.3, y = -0.7;
+  for (int s = 0; s < 600; ++s) {
+    const double event = coin(rng);
+    if (event < 0.03) {
+      x += 40.0;  // a jump longer than the map
+    } else if (event < 0.05) {
+      buffer.clear();
+    } else {
+      x += step(rng);
+      y += step(rng);
+    }
+    buffer.move_roi_to(x, y);
+    // A disc of data of random radius somewhere in the ROI, sometimes nothing at all.
+    ASSERT_TRUE(scan.reset_centred_on(x, y));
+    const auto& r = scan.roi();
+    const double radius = coin(rng) < 0.1 ? -1.0 : coin(rng) * r.size / 2.0;
+    const double cx = static_cast<double>(r.origin_gx) + coin(rng) * r.size;
+    const double cy = static_cast<double>(r.origin_gy) + coin(rng) * r.size;
+    for (std::int64_t gy = r.origin_gy; gy < r.origin_gy + r.size; ++gy) {
+      for (std::int64_t gx = r.origin_gx; gx < r.origin_gx + r.size; ++gx) {
+        const double dx = static_cast<double>(gx) - cx, dy = static_cast<double>(gy) - cy;
+        if (dx * dx + dy * dy > radius * radius || coin(rng) > 0.6) continue;
+        ASSERT_TRUE(scan.add_point(gx, gy, height(rng)));
+        ASSERT_TRUE(scan.add_point(gx, gy, height(rng)));
+      }
+    }
+    scan.finalize(0.5f);
+    buffer.push(scan);
+    if (s == 300) {
+      kept.max_height_m.setConstant(7.0f);  // the user wrote into the layers...
+      kept.obstacle.setConstant(7.0f);
+      kept.forget_written();  // ...and said so
+    }
+    buffer.fuse_centred(kept);
+    FusedLayers fresh;
+    buffer.fuse_centred(fresh);
+    ASSERT_EQ(kept.geometry.origin_gx, fresh.geometry.origin_gx) << "scan " << s;
+    ASSERT_EQ(kept.geometry.origin_gy, fresh.geometry.origin_gy) << "scan " << s;
+    ASSERT_TRUE(same_bits(kept.max_height_m, fresh.max_height_m)) << "scan " << s;
+    ASSERT_TRUE(same_bits(kept.min_height_m, fresh.min_height_m)) << "scan " << s;
+    ASSERT_TRUE(same_bits(kept.certainty, fresh.certainty)) << "scan " << s;
+    ASSERT_TRUE(same_bits(kept.obstacle, fresh.obstacle)) << "scan " << s;
   }
 }
 

@@ -74,6 +74,18 @@ struct FusedLayers {
   GridArray<float> obstacle;
   /// Placement: the buffer's ROI, i.e. GridGeometry::centred_on(vehicle x, y, ROI size, res).
   GridGeometry geometry{};
+  /// Bookkeeping of CircularMapBuffer::fuse_centred: in row iy, only columns
+  /// [written_begin[iy], written_end[iy]) may hold values other than the defaults, so the next
+  /// fuse restores the defaults there and nowhere else (the observed disc is about a quarter of a
+  /// 512² ROI; filling all four layers was 40 % of the fuse). Write into the layers yourself and
+  /// call forget_written() before the next fuse.
+  std::vector<int> written_begin;
+  std::vector<int> written_end;
+  /// The layers' contents are unknown to the next fuse: it rewrites every cell.
+  void forget_written() {
+    std::fill(written_begin.begin(), written_begin.end(), 0);
+    std::fill(written_end.begin(), written_end.end(), static_cast<int>(max_height_m.cols()));
+  }
 };
 
 /// The fused values of one cell.
@@ -247,26 +259,55 @@ class CircularMapBuffer {
 
   /// Fuses the window into vehicle-centred dense layers over the ROI (placement: roi_geometry()).
   /// One pass over the ROI in at most four contiguous blocks, writing straight into the centred
-  /// arrays; runs of unobserved cells are detected 8 at a time from the 2-byte count layer, so the
-  /// 48-byte sums are read only where there is data. Allocates only when `out` changes size.
+  /// arrays; runs of unobserved cells are detected 16 at a time from the 2-byte count layer, so the
+  /// 64-byte sums are read only where there is data, and the defaults are stored only where the
+  /// previous fuse into `out` wrote data (FusedLayers::written_begin / written_end). Allocates only
+  /// when `out` changes size.
   void fuse_centred(FusedLayers& out) const {
     const RoiWindow& window = roi();
+    const int size = window.size;
     out.geometry = roi_geometry();
-    out.max_height_m.resize(window.size, window.size);
-    out.min_height_m.resize(window.size, window.size);
-    out.certainty.resize(window.size, window.size);
-    out.obstacle.resize(window.size, window.size);
+    const auto rows = static_cast<std::size_t>(size);
+    const bool reshaped = out.max_height_m.rows() != size || out.max_height_m.cols() != size ||
+                          out.min_height_m.rows() != size || out.min_height_m.cols() != size ||
+                          out.certainty.rows() != size || out.certainty.cols() != size || out.obstacle.rows() != size ||
+                          out.obstacle.cols() != size || out.written_begin.size() != rows ||
+                          out.written_end.size() != rows;
+    if (reshaped) {
+      out.max_height_m.resize(size, size);
+      out.min_height_m.resize(size, size);
+      out.certainty.resize(size, size);
+      out.obstacle.resize(size, size);
+      out.written_begin.assign(rows, 0);  // fresh memory: every cell needs its default
+      out.written_end.assign(rows, size);
+    }
     const Weights w = weights();
     const int n = index().size();
     const std::uint16_t* counts = counts_.data();
     const CellSums* sums = sums_.data();
-    for (const StorageBlock& b : index().split(window)) {
-      for (int r = 0; r < b.height; ++r) {
-        const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(b.storage_y + r) * n + b.storage_x;
-        const std::ptrdiff_t dst = static_cast<std::ptrdiff_t>(b.offset_y + r) * window.size + b.offset_x;
-        fuse_row(counts + src, sums + src, w, b.width, out.max_height_m.data() + dst, out.min_height_m.data() + dst,
-                 out.certainty.data() + dst, out.obstacle.data() + dst);
+    const StorageBlocks split = index().split(window);
+    const StorageBlock* blocks = split.begin();
+    // Blocks come in bands of equal offset_y (at most two side by side); a band is walked row by
+    // row so that each output row's written range is read and replaced once.
+    for (int i = 0; i < split.count;) {
+      int j = i + 1;
+      while (j < split.count && blocks[j].offset_y == blocks[i].offset_y) ++j;
+      const StorageBlock& band = blocks[i];
+      for (int r = 0; r < band.height; ++r) {
+        const auto dy = static_cast<std::size_t>(band.offset_y + r);
+        const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(dy) * size;
+        RowRange written{size, 0};
+        const RowRange previous{out.written_begin[dy], out.written_end[dy]};
+        for (int k = i; k < j; ++k) {
+          const StorageBlock& b = blocks[k];
+          const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(b.storage_y + r) * n + b.storage_x;
+          fuse_row(counts + src, sums + src, w, b.offset_x, b.width, previous, out.max_height_m.data() + row,
+                   out.min_height_m.data() + row, out.certainty.data() + row, out.obstacle.data() + row, written);
+        }
+        out.written_begin[dy] = written.begin < written.end ? written.begin : 0;
+        out.written_end[dy] = written.begin < written.end ? written.end : 0;
       }
+      i = j;
     }
   }
 
@@ -347,18 +388,31 @@ class CircularMapBuffer {
     obstacle = static_cast<float>(static_cast<double>(w.w0 * s.obstacles + s.obstacle_index_sum) * inv);
   }
 
-  /// One row segment: the defaults (NaN, NaN, 0, 0) are stored for the whole segment with plain
-  /// vector fills, then only the observed cells are overwritten. The observed cells of each group
-  /// of 16 come as a bit mask of the 2-byte counts, walked with count-trailing-zeros, so the
+  /// Columns [begin, end) of one output row.
+  struct RowRange {
+    int begin;
+    int end;
+  };
+
+  /// One row segment, output columns [x0, x0 + width): the defaults (NaN, NaN, 0, 0) are stored
+  /// with plain vector fills where the previous fuse may have left data (`previous`), then only the
+  /// observed cells are overwritten and `written` grows to cover them. The observed cells of each
+  /// group of 16 come as a bit mask of the 2-byte counts, walked with count-trailing-zeros, so the
   /// per-cell "observed?" branch (unpredictable inside the scanned disc) is gone and the 64-byte
   /// sums are read only where there is data.
-  static void fuse_row(const std::uint16_t* counts, const CellSums* sums, const Weights& w, int width, float* max_h,
-                       float* min_h, float* certainty, float* obstacle) {
-    const auto n = static_cast<std::size_t>(width);
-    std::fill_n(max_h, n, kNaN);
-    std::fill_n(min_h, n, kNaN);
-    std::fill_n(certainty, n, 0.0f);
-    std::fill_n(obstacle, n, 0.0f);
+  static void fuse_row(const std::uint16_t* counts, const CellSums* sums, const Weights& w, int x0, int width,
+                       const RowRange& previous, float* max_h, float* min_h, float* certainty, float* obstacle,
+                       RowRange& written) {
+    const int fill_begin = std::max(previous.begin, x0);
+    const int fill_end = std::min(previous.end, x0 + width);
+    if (fill_begin < fill_end) {
+      const auto n = static_cast<std::size_t>(fill_end - fill_begin);
+      std::fill_n(max_h + fill_begin, n, kNaN);
+      std::fill_n(min_h + fill_begin, n, kNaN);
+      std::fill_n(certainty + fill_begin, n, 0.0f);
+      std::fill_n(obstacle + fill_begin, n, 0.0f);
+    }
+    max_h += x0, min_h += x0, certainty += x0, obstacle += x0;
     constexpr int kGroup = 16;
     for (int k = 0; k < width; k += kGroup) {
       const int end = k + kGroup <= width ? k + kGroup : width;
@@ -368,6 +422,9 @@ class CircularMapBuffer {
       } else {
         for (int q = k; q < end; ++q) mask |= static_cast<std::uint32_t>(counts[q] != 0) << (q - k);
       }
+      if (mask == 0) continue;
+      written.begin = std::min(written.begin, x0 + k + lowest_bit(mask));
+      written.end = std::max(written.end, x0 + k + highest_bit(mask) + 1);
       while (mask != 0) {
         const int q = k + lowest_bit(mask);
         mask &= mask - 1;
@@ -399,6 +456,19 @@ class CircularMapBuffer {
     while ((mask & 1u) == 0) {
       mask >>= 1;
       ++b;
+    }
+    return b;
+#endif
+  }
+  /// Index of the highest set bit (mask != 0).
+  static int highest_bit(std::uint32_t mask) {
+#if defined(__GNUC__) || defined(__clang__)
+    return 31 - __builtin_clz(mask);
+#else
+    int b = 31;
+    while ((mask & 0x80000000u) == 0) {
+      mask <<= 1;
+      --b;
     }
     return b;
 #endif
