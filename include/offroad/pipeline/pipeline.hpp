@@ -164,232 +164,48 @@ struct PipelineCounters {
   std::uint64_t tracker_fallbacks = 0;
 };
 
-/// The composed pipeline. `Mapper` needs `update(points, const Eigen::Isometry3f& sensor_to_world)`,
-/// `cost_view()` (a CostView in world placement) and `clear()`; TerrainMapper is the library's.
-/// `N` is the tracker's maximum horizon in control steps (90 = 3 s at 30 Hz, the sampler's T).
-template <typename Mapper, int N = 90>
-class Pipeline {
+namespace detail {
+
+using PipelineClock = std::chrono::steady_clock;
+inline constexpr double kPipelineTimeEps = 1e-9;
+
+inline double pipeline_ms_since(PipelineClock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(PipelineClock::now() - t0).count();
+}
+/// Next due time after `now` on the grid next + k * period (keeps the phase; no catch-up bursts).
+inline double pipeline_advance(double next, double now, double period) {
+  if (!(next > now - 10.0 * period)) return now + period;  // first run or a long pause
+  while (next <= now + kPipelineTimeEps) next += period;
+  return next;
+}
+
+/// The planning half of a pipeline: A* towards the goal on a cost map, the hysteresis that keeps
+/// a still-valid path, and the check that a new map invalidates the path. Owned by Pipeline (one
+/// thread) or by ThreadedPipeline's mapping thread; the owner decides when to plan.
+class PipelinePlanner {
  public:
-  using Tracker = DiffDriveTracker<double, N>;
-
-  explicit Pipeline(const PipelineParams& params = PipelineParams(), Mapper mapper = Mapper())
-      : params_(checked(params)),
-        mapper_(std::move(mapper)),
-        astar_(params_.astar),
-        sampler_(sampler_params(params_)),
-        pursuit_(pursuit_params(params_)),
-        tracker_(tracker_params(params_)),
-        fusion_(params_.fusion) {
-    reserve_buffers();
-  }
-
- private:
-  void reserve_buffers() {
-    const auto steps = static_cast<std::size_t>(std::ceil(params_.sampler.horizon_s * params_.control_rate_hz)) + 2;
-    timed_.reserve(steps);
-    ref_poses_.reserve(steps);
-    ref_controls_.reserve(steps);
+  explicit PipelinePlanner(const PipelineParams& params) : params_(params), astar_(params_.astar) {
     first_path_.reserve(4096);
     previous_path_.reserve(4096);
   }
 
- public:
-  /// Builds the mapper in place from `mapper_args` (for mappers that are not movable).
-  template <typename... MapperArgs>
-  Pipeline(const PipelineParams& params, std::in_place_t, MapperArgs&&... mapper_args)
-      : params_(checked(params)),
-        mapper_(std::forward<MapperArgs>(mapper_args)...),
-        astar_(params_.astar),
-        sampler_(sampler_params(params_)),
-        pursuit_(pursuit_params(params_)),
-        tracker_(tracker_params(params_)),
-        fusion_(params_.fusion) {
-    reserve_buffers();
-  }
-
-  // The last sampler result is referenced by pointer into sampler_: not copyable.
-  Pipeline(const Pipeline&) = delete;
-  Pipeline& operator=(const Pipeline&) = delete;
-
-  const PipelineParams& params() const { return params_; }
-  Mapper& mapper() { return mapper_; }
-  const Mapper& mapper() const { return mapper_; }
-  /// The EKF: feed it odometry, IMU, heading and GPS directly (PlanarFusion::add_*), and reset()
-  /// it once with the initial pose before the first scan.
-  PlanarFusion& fusion() { return fusion_; }
-  const PlanarFusion& fusion() const { return fusion_; }
   const AStarGrid& astar() const { return astar_; }
-  const ArcSegmentSampler& sampler() const { return sampler_; }
-  const Tracker& tracker() const { return tracker_; }
+  const AStarResult& result() const { return result_; }
+  bool has_path() const { return has_path_; }
+  const std::vector<Eigen::Vector2d>& first_path() const { return first_path_; }
 
-  /// Sets the goal (world x, y; may lie far outside the map: A* projects it onto the map's
-  /// closest cell) and forces a re-plan at the next step().
-  void set_goal(const Eigen::Vector2d& goal_xy) {
-    require(goal_xy.allFinite(), "goal_xy", "must be finite");
-    goal_ = goal_xy;
-    replan_requested_ = true;
+  /// A new goal: the next path becomes the "first path".
+  void reset_first_path() {
     first_path_.clear();
     have_first_path_ = false;
   }
-  const std::optional<Eigen::Vector2d>& goal() const { return goal_; }
+  void forget_path() { has_path_ = false; }
 
-  /// One scan (points in the sensor frame at time t_s): placed with the EKF's pose at t_s (the
-  /// estimate, as on the robot), roll and pitch from the IMU passthrough and the caller's base
-  /// height (the planar filter has no z). Returns false when the scan was skipped (too soon after
-  /// the previous one, or the filter is not initialised).
-  template <typename Points>
-  bool add_scan(double t_s, const Points& points, double base_z_m = 0.0) {
-    if (!fusion_.initialized() || !std::isfinite(t_s) || t_s + kTimeEps < next_map_t_) {
-      ++counters_.scans_skipped;
-      return false;
-    }
-    next_map_t_ = advance(next_map_t_, t_s, 1.0 / params_.mapping_rate_hz);
-    const auto t0 = Clock::now();
-    const Pose2d pose = estimated_pose(t_s);
-    const Eigen::Isometry3d world_from_base =
-        PlanarFusion::pose3(pose.x, pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), pose.yaw);
-    const Eigen::Isometry3f world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
-    mapper_.update(points, world_from_sensor);
-    has_map_ = true;
-    ++counters_.scans_mapped;
-    if (has_path_ && path_invalidated(pose)) {
-      replan_requested_ = true;
-      replan_on_demand_ = true;
-    }
-    times_.map_ms = ms_since(t0);
-    return true;
-  }
-
-  /// Runs every stage that is due at time t_s (A*, sampler) and the controller; returns the
-  /// command to apply until the next step(). Never throws on the cycle.
-  PipelineCommand step(double t_s) {
-    PipelineCommand cmd;
-    if (!goal_) return stop(cmd, PipelineStatus::kNoGoal);
-    if (!has_map_ || !fusion_.initialized() || !std::isfinite(t_s)) return stop(cmd, PipelineStatus::kWaitingForMap);
-    pose_ = estimated_pose(t_s);
-    if ((Eigen::Vector2d(pose_.x, pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
-      return stop(cmd, PipelineStatus::kArrived);
-    }
-    if (replan_requested_ || t_s + kTimeEps >= next_plan_t_) {
-      plan(t_s);
-      cmd.planned = true;
-    }
-    if (!has_path_) return stop(cmd, PipelineStatus::kStopped);
-
-    if (params_.controller == PipelineController::kPurePursuit) {
-      const auto t0 = Clock::now();
-      const std::optional<PurePursuitCommand> pp =
-          pursuit_.command(pose_, PathView(astar_result_.points), params_.speed_mps);
-      times_.control_ms = ms_since(t0);
-      ++counters_.controls;
-      if (!pp) return stop(cmd, PipelineStatus::kStopped);
-      cmd.speed_mps = pp->v_mps;
-      cmd.yaw_rate_radps = pp->omega_rps;
-      cmd.status = PipelineStatus::kDriving;
-      return cmd;
-    }
-
-    if (t_s + kTimeEps >= next_sample_t_) {
-      next_sample_t_ = advance(next_sample_t_, t_s, 1.0 / params_.sampler_rate_hz);
-      sample(t_s);
-      cmd.sampled = true;
-    }
-    if (!reference_valid_) return stop(cmd, PipelineStatus::kStopped);
-
-    const auto t0 = Clock::now();
-    const TrackerCommand<double> tc = tracker_.command(pose_, ref_poses_, ref_controls_, t_s - reference_t0_);
-    times_.control_ms = ms_since(t0);
-    ++counters_.controls;
-    if (tc.fallback()) ++counters_.tracker_fallbacks;
-    cmd.speed_mps = tc.speed_mps;
-    cmd.yaw_rate_radps = tc.yaw_rate_radps;
-    cmd.status = slowed_ ? PipelineStatus::kSlowed : PipelineStatus::kDriving;
-    return cmd;
-  }
-
-  /// Forgets the map, the path and the reference (the goal and the EKF stay).
-  void clear() {
-    mapper_.clear();
-    has_map_ = has_path_ = reference_valid_ = false;
-    replan_requested_ = true;
-    tracker_.reset();
-  }
-
-  // ---- what the last cycles did (for tools, plots and tests) ---------------------------------------
-  /// Pose estimate used by the last step().
-  const Pose2d& pose() const { return pose_; }
-  /// The last A* result. Its `points` are what the sampler and pure pursuit follow; after a re-plan
-  /// that the hysteresis did not take (counters().plans_kept), `points` is the kept old path and the
-  /// other fields describe the search that was not taken.
-  const AStarResult& path() const { return astar_result_; }
-  bool has_path() const { return has_path_; }
-  /// The first A* path after set_goal() (the paper's "initial plan").
-  const std::vector<Eigen::Vector2d>& first_path() const { return first_path_; }
-  /// The last sampler result and the reference the tracker follows (world poses every control step).
-  const ArcSamplerResult& sampler_result() const { return *sampler_result_; }
-  bool has_sampler_result() const { return sampler_result_ != nullptr; }
-  const std::vector<Pose2d>& reference() const { return ref_poses_; }
-  bool reference_valid() const { return reference_valid_; }
-  double reference_start_s() const { return reference_t0_; }
-  const PipelineStageTimes& times() const { return times_; }
-  const PipelineCounters& counters() const { return counters_; }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  static constexpr double kTimeEps = 1e-9;
-  /// Hysteresis applies only between paths whose ends lie within this distance, and only while
-  /// the vehicle is within it of the old path.
-  static constexpr double kKeepEndToleranceM = 2.0;
-
-  static const PipelineParams& checked(const PipelineParams& p) {
-    p.validate();
-    return p;
-  }
-  static ArcSegmentSamplerParams sampler_params(const PipelineParams& p) {
-    ArcSegmentSamplerParams s = p.sampler;
-    s.speed_mps = p.speed_mps;
-    return s;
-  }
-  static PurePursuitParams pursuit_params(const PipelineParams& p) {
-    PurePursuitParams pp;
-    pp.lookahead_m = p.sampler.effective_lookahead_m();
-    pp.max_omega_rps = p.sampler.max_omega_rps;
-    return pp;
-  }
-  static DiffDriveTrackerParams tracker_params(const PipelineParams& p) {
-    DiffDriveTrackerParams t = p.tracker;
-    t.vehicle.dt_s = 1.0 / p.control_rate_hz;
-    t.validate();
-    return t;
-  }
-  static double ms_since(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  }
-  /// Next due time after `now` on the grid next + k * period (keeps the phase; no catch-up bursts).
-  static double advance(double next, double now, double period) {
-    if (!(next > now - 10.0 * period)) return now + period;  // first run or a long pause
-    while (next <= now + kTimeEps) next += period;
-    return next;
-  }
-
-  Pose2d estimated_pose(double t_s) const {
-    const PlanarEstimate e = fusion_.predicted(t_s);
-    return {e.x[PlanarModel::kX], e.x[PlanarModel::kY], e.x[PlanarModel::kYaw]};
-  }
-
-  PipelineCommand& stop(PipelineCommand& cmd, PipelineStatus status) {
-    cmd.speed_mps = 0.0;
-    cmd.yaw_rate_radps = 0.0;
-    cmd.status = status;
-    // The next trajectory starts from standstill as far as the rate limits are concerned.
-    if (status != PipelineStatus::kWaitingForMap && status != PipelineStatus::kNoGoal) tracker_.reset();
-    return cmd;
-  }
-
-  bool path_invalidated(const Pose2d& pose) const {
-    const CostView costs = mapper_.cost_view();
+  /// True when the next invalidation_check_m of the path (from its point nearest `pose`) cross a
+  /// lethal cell of `costs`.
+  bool invalidated(const CostView& costs, const Pose2d& pose) const {
     const GridGeometry& g = costs.geometry();
-    const auto& pts = astar_result_.points;
+    const auto& pts = result_.points;
     if (pts.empty()) return true;
     // From the path point nearest the vehicle, forward over invalidation_check_m.
     std::size_t nearest = 0;
@@ -413,48 +229,49 @@ class Pipeline {
     return false;
   }
 
-  void plan(double t_s) {
-    const auto t0 = Clock::now();
-    next_plan_t_ = advance(next_plan_t_, t_s, 1.0 / params_.astar_rate_hz);
-    const bool on_demand = replan_on_demand_;
-    if (on_demand) ++counters_.replans_on_demand;
-    replan_requested_ = false;
-    replan_on_demand_ = false;
+  /// A* from `pose` to `goal` on `costs`; a periodic (not `on_demand`) re-plan keeps the old path
+  /// unless the new one is cheaper by replan_hysteresis.
+  void plan(const CostView& costs, const Pose2d& pose, const Eigen::Vector2d& goal, bool on_demand,
+            PipelineCounters& counters) {
     const bool had_path = has_path_ && !on_demand && params_.replan_hysteresis > 0.0;
-    if (had_path) previous_path_.assign(astar_result_.points.begin(), astar_result_.points.end());
-    astar_.plan_world(mapper_.cost_view(), Eigen::Vector2d(pose_.x, pose_.y), *goal_, astar_result_);
-    has_path_ = astar_result_.has_path() && !astar_result_.points.empty();
-    if (astar_result_.status == AStarStatus::BudgetExhausted) ++counters_.plans_budget_exhausted;
+    if (had_path) previous_path_.assign(result_.points.begin(), result_.points.end());
+    astar_.plan_world(costs, Eigen::Vector2d(pose.x, pose.y), goal, result_);
+    has_path_ = result_.has_path() && !result_.points.empty();
+    if (result_.status == AStarStatus::BudgetExhausted) ++counters.plans_budget_exhausted;
     // Only two ways to (nearly) the same end are comparable: when the ends differ (the search
     // reached farther, or the old end was a fallback), the new path is always taken.
     if (has_path_ && had_path && !previous_path_.empty() &&
-        (previous_path_.back() - astar_result_.points.back()).norm() <= kKeepEndToleranceM) {
-      const double old_cost = remaining_cost(previous_path_, astar_result_.points.back());
+        (previous_path_.back() - result_.points.back()).norm() <= kKeepEndToleranceM) {
+      const double old_cost = remaining_cost(costs, pose, previous_path_, result_.points.back());
       if (old_cost < std::numeric_limits<double>::infinity() &&
-          astar_result_.cost > (1.0 - params_.replan_hysteresis) * old_cost) {
-        astar_result_.points.swap(previous_path_);  // keep following the old way
-        ++counters_.plans_kept;
+          result_.cost > (1.0 - params_.replan_hysteresis) * old_cost) {
+        result_.points.swap(previous_path_);  // keep following the old way
+        ++counters.plans_kept;
       }
     }
     if (has_path_ && !have_first_path_) {
-      first_path_.assign(astar_result_.points.begin(), astar_result_.points.end());
+      first_path_.assign(result_.points.begin(), result_.points.end());
       have_first_path_ = true;
     }
-    ++counters_.plans;
-    times_.plan_ms = ms_since(t0);
+    ++counters.plans;
   }
+
+ private:
+  /// Hysteresis applies only between paths whose ends lie within this distance, and only while
+  /// the vehicle is within it of the old path.
+  static constexpr double kKeepEndToleranceM = 2.0;
 
   /// Cost (A*'s edge cost) of `path` from its point nearest the vehicle to its end on the current
   /// map, plus the cheapest possible cost from its end to `new_end`; +inf when it crosses a lethal
   /// cell inside the map.
-  double remaining_cost(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& new_end) const {
-    const CostView costs = mapper_.cost_view();
+  double remaining_cost(const CostView& costs, const Pose2d& pose, const std::vector<Eigen::Vector2d>& path,
+                        const Eigen::Vector2d& new_end) const {
     const GridGeometry& g = costs.geometry();
     const AStarGridParams& a = params_.astar;
     std::size_t nearest = 0;
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < path.size(); ++i) {
-      const double d = (path[i] - Eigen::Vector2d(pose_.x, pose_.y)).squaredNorm();
+      const double d = (path[i] - Eigen::Vector2d(pose.x, pose.y)).squaredNorm();
       if (d < best) {
         best = d;
         nearest = i;
@@ -479,25 +296,133 @@ class Pipeline {
     return total;
   }
 
-  void sample(double t_s) {
-    const auto t0 = Clock::now();
-    ++counters_.samples;
-    const CostView costs = mapper_.cost_view();
-    const PathView path(astar_result_.points);
+  PipelineParams params_;
+  AStarGrid astar_;
+  AStarResult result_;
+  std::vector<Eigen::Vector2d> first_path_;
+  std::vector<Eigen::Vector2d> previous_path_;
+  bool has_path_ = false;
+  bool have_first_path_ = false;
+};
+
+/// The control half of a pipeline: the sampler (at its rate, with the approach speed and the
+/// slow-down attempts) and the iLQR tracker, or pure pursuit; turns a cost map, a path and a pose
+/// into a command. Owned by Pipeline (one thread) or by ThreadedPipeline's caller thread.
+template <int N>
+class PipelineFollower {
+ public:
+  using Tracker = DiffDriveTracker<double, N>;
+
+  explicit PipelineFollower(const PipelineParams& params)
+      : params_(params),
+        sampler_(sampler_params(params_)),
+        pursuit_(pursuit_params(params_)),
+        tracker_(tracker_params(params_)) {
+    const auto steps = static_cast<std::size_t>(std::ceil(params_.sampler.horizon_s * params_.control_rate_hz)) + 2;
+    timed_.reserve(steps);
+    ref_poses_.reserve(steps);
+    ref_controls_.reserve(steps);
+  }
+  // The last sampler result is referenced by pointer into sampler_: not copyable.
+  PipelineFollower(const PipelineFollower&) = delete;
+  PipelineFollower& operator=(const PipelineFollower&) = delete;
+
+  const ArcSegmentSampler& sampler() const { return sampler_; }
+  const Tracker& tracker() const { return tracker_; }
+  const ArcSamplerResult& sampler_result() const { return *sampler_result_; }
+  bool has_sampler_result() const { return sampler_result_ != nullptr; }
+  const std::vector<Pose2d>& reference() const { return ref_poses_; }
+  bool reference_valid() const { return reference_valid_; }
+  double reference_start_s() const { return reference_t0_; }
+
+  /// Zero command with `status`.
+  PipelineCommand& stop(PipelineCommand& cmd, PipelineStatus status) {
+    cmd.speed_mps = 0.0;
+    cmd.yaw_rate_radps = 0.0;
+    cmd.status = status;
+    // The next trajectory starts from standstill as far as the rate limits are concerned.
+    if (status != PipelineStatus::kWaitingForMap && status != PipelineStatus::kNoGoal) tracker_.reset();
+    return cmd;
+  }
+
+  /// Forgets the reference (Pipeline::clear()).
+  void clear() {
+    reference_valid_ = false;
+    tracker_.reset();
+  }
+
+  /// The command at t_s following `path` (non-empty) on `costs` from `pose` towards `goal`: pure
+  /// pursuit, or the sampler when due and the tracker.
+  PipelineCommand& follow(PipelineCommand& cmd, const CostView& costs, PathView path, const Pose2d& pose,
+                          const Eigen::Vector2d& goal, double t_s, PipelineCounters& counters,
+                          PipelineStageTimes& times) {
+    if (params_.controller == PipelineController::kPurePursuit) {
+      const auto t0 = PipelineClock::now();
+      const std::optional<PurePursuitCommand> pp = pursuit_.command(pose, path, params_.speed_mps);
+      times.control_ms = pipeline_ms_since(t0);
+      ++counters.controls;
+      if (!pp) return stop(cmd, PipelineStatus::kStopped);
+      cmd.speed_mps = pp->v_mps;
+      cmd.yaw_rate_radps = pp->omega_rps;
+      cmd.status = PipelineStatus::kDriving;
+      return cmd;
+    }
+
+    if (t_s + kPipelineTimeEps >= next_sample_t_) {
+      next_sample_t_ = pipeline_advance(next_sample_t_, t_s, 1.0 / params_.sampler_rate_hz);
+      sample(costs, path, pose, goal, t_s, counters, times);
+      cmd.sampled = true;
+    }
+    if (!reference_valid_) return stop(cmd, PipelineStatus::kStopped);
+
+    const auto t0 = PipelineClock::now();
+    const TrackerCommand<double> tc = tracker_.command(pose, ref_poses_, ref_controls_, t_s - reference_t0_);
+    times.control_ms = pipeline_ms_since(t0);
+    ++counters.controls;
+    if (tc.fallback()) ++counters.tracker_fallbacks;
+    cmd.speed_mps = tc.speed_mps;
+    cmd.yaw_rate_radps = tc.yaw_rate_radps;
+    cmd.status = slowed_ ? PipelineStatus::kSlowed : PipelineStatus::kDriving;
+    return cmd;
+  }
+
+ private:
+  static ArcSegmentSamplerParams sampler_params(const PipelineParams& p) {
+    ArcSegmentSamplerParams s = p.sampler;
+    s.speed_mps = p.speed_mps;
+    return s;
+  }
+  static PurePursuitParams pursuit_params(const PipelineParams& p) {
+    PurePursuitParams pp;
+    pp.lookahead_m = p.sampler.effective_lookahead_m();
+    pp.max_omega_rps = p.sampler.max_omega_rps;
+    return pp;
+  }
+  static DiffDriveTrackerParams tracker_params(const PipelineParams& p) {
+    DiffDriveTrackerParams t = p.tracker;
+    t.vehicle.dt_s = 1.0 / p.control_rate_hz;
+    t.validate();
+    return t;
+  }
+
+  void sample(const CostView& costs, PathView path, const Pose2d& pose, const Eigen::Vector2d& goal, double t_s,
+              PipelineCounters& counters, PipelineStageTimes& times) {
+    const auto t0 = PipelineClock::now();
+    ++counters.samples;
     // Speed for this cycle: nominal, or lower near the goal (see slow_at_goal).
     double speed = params_.speed_mps;
     if (params_.slow_at_goal) {
-      const double d = (Eigen::Vector2d(pose_.x, pose_.y) - *goal_).norm();
+      const double d = (Eigen::Vector2d(pose.x, pose.y) - goal).norm();
       speed = std::clamp(d / params_.sampler.horizon_s, params_.approach_min_speed_mps, params_.speed_mps);
     }
     // Re-building the set costs ~50 us: only for a change of more than 5 %.
     if (std::abs(sampler_.speed_mps() - speed) > 0.05 * speed) sampler_.set_speed(speed);
-    const ArcSamplerResult* r = &sampler_.evaluate(costs, pose_, path);
+    const ArcSamplerResult* r = &sampler_.evaluate(costs, pose, path);
     slowed_ = false;
     for (int attempt = 0; attempt < params_.slow_down_attempts && !r->ok() && r->advice == SpeedAdvice::kSlowDown;
          ++attempt) {
       sampler_.set_speed(std::min(r->suggested_speed_mps, params_.sampler.max_speed_mps));
-      r = &sampler_.evaluate(costs, pose_, path);
+      r = &sampler_.evaluate(costs, pose, path);
       slowed_ = true;
     }
     // Last resort before stopping: the slowest trajectories (tightest turns, shortest reach). The
@@ -507,14 +432,14 @@ class Pipeline {
       const double slowest = std::max(params_.sampler.min_speed_mps, 0.1 * params_.speed_mps);
       if (std::abs(sampler_.speed_mps() - slowest) > 1e-9) {
         sampler_.set_speed(slowest);
-        r = &sampler_.evaluate(costs, pose_, path);
+        r = &sampler_.evaluate(costs, pose, path);
         slowed_ = true;
       }
     }
     sampler_result_ = r;
     if (r->ok()) {
-      if (slowed_) ++counters_.samples_slowed;
-      sampler_.sample(r->best.index, pose_, 1.0 / params_.control_rate_hz, timed_);
+      if (slowed_) ++counters.samples_slowed;
+      sampler_.sample(r->best.index, pose, 1.0 / params_.control_rate_hz, timed_);
       ref_poses_.clear();
       ref_controls_.clear();
       for (const TimedPose& tp : timed_) {
@@ -524,40 +449,193 @@ class Pipeline {
       reference_t0_ = t_s;
       reference_valid_ = true;
     } else {
-      ++counters_.samples_infeasible;
+      ++counters.samples_infeasible;
       reference_valid_ = false;
     }
-    times_.sample_ms = ms_since(t0);
+    times.sample_ms = pipeline_ms_since(t0);
   }
 
   PipelineParams params_;
-  Mapper mapper_;
-  AStarGrid astar_;
   ArcSegmentSampler sampler_;
   PurePursuit pursuit_;
   Tracker tracker_;
-  PlanarFusion fusion_;
-
-  std::optional<Eigen::Vector2d> goal_;
-  Pose2d pose_;
-  AStarResult astar_result_;
-  std::vector<Eigen::Vector2d> first_path_;
-  std::vector<Eigen::Vector2d> previous_path_;
   const ArcSamplerResult* sampler_result_ = nullptr;
   std::vector<TimedPose> timed_;
   std::vector<Pose2d> ref_poses_;
   std::vector<Eigen::Vector2d> ref_controls_;
   double reference_t0_ = 0.0;
-  double next_map_t_ = -std::numeric_limits<double>::infinity();
-  double next_plan_t_ = -std::numeric_limits<double>::infinity();
   double next_sample_t_ = -std::numeric_limits<double>::infinity();
-  bool has_map_ = false;
-  bool has_path_ = false;
-  bool have_first_path_ = false;
-  bool replan_requested_ = true;
-  bool replan_on_demand_ = false;
   bool reference_valid_ = false;
   bool slowed_ = false;
+};
+
+}  // namespace detail
+
+/// The composed pipeline. `Mapper` needs `update(points, const Eigen::Isometry3f& sensor_to_world)`,
+/// `cost_view()` (a CostView in world placement) and `clear()`; TerrainMapper is the library's.
+/// `N` is the tracker's maximum horizon in control steps (90 = 3 s at 30 Hz, the sampler's T).
+/// Everything runs on the caller's thread; ThreadedPipeline (threaded_pipeline.hpp) runs the same
+/// stages with mapping and A* on a thread of their own.
+template <typename Mapper, int N = 90>
+class Pipeline {
+ public:
+  using Tracker = DiffDriveTracker<double, N>;
+
+  explicit Pipeline(const PipelineParams& params = PipelineParams(), Mapper mapper = Mapper())
+      : params_(checked(params)),
+        mapper_(std::move(mapper)),
+        planner_(params_),
+        follower_(params_),
+        fusion_(params_.fusion) {}
+
+  /// Builds the mapper in place from `mapper_args` (for mappers that are not movable).
+  template <typename... MapperArgs>
+  Pipeline(const PipelineParams& params, std::in_place_t, MapperArgs&&... mapper_args)
+      : params_(checked(params)),
+        mapper_(std::forward<MapperArgs>(mapper_args)...),
+        planner_(params_),
+        follower_(params_),
+        fusion_(params_.fusion) {}
+
+  // The last sampler result is referenced by pointer into the sampler: not copyable.
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  const PipelineParams& params() const { return params_; }
+  Mapper& mapper() { return mapper_; }
+  const Mapper& mapper() const { return mapper_; }
+  /// The EKF: feed it odometry, IMU, heading and GPS directly (PlanarFusion::add_*), and reset()
+  /// it once with the initial pose before the first scan.
+  PlanarFusion& fusion() { return fusion_; }
+  const PlanarFusion& fusion() const { return fusion_; }
+  const AStarGrid& astar() const { return planner_.astar(); }
+  const ArcSegmentSampler& sampler() const { return follower_.sampler(); }
+  const Tracker& tracker() const { return follower_.tracker(); }
+
+  /// Sets the goal (world x, y; may lie far outside the map: A* projects it onto the map's
+  /// closest cell) and forces a re-plan at the next step().
+  void set_goal(const Eigen::Vector2d& goal_xy) {
+    require(goal_xy.allFinite(), "goal_xy", "must be finite");
+    goal_ = goal_xy;
+    replan_requested_ = true;
+    planner_.reset_first_path();
+  }
+  const std::optional<Eigen::Vector2d>& goal() const { return goal_; }
+
+  /// One scan (points in the sensor frame at time t_s): placed with the EKF's pose at t_s (the
+  /// estimate, as on the robot), roll and pitch from the IMU passthrough and the caller's base
+  /// height (the planar filter has no z). Returns false when the scan was skipped (too soon after
+  /// the previous one, or the filter is not initialised).
+  template <typename Points>
+  bool add_scan(double t_s, const Points& points, double base_z_m = 0.0) {
+    if (!fusion_.initialized() || !std::isfinite(t_s) || t_s + kTimeEps < next_map_t_) {
+      ++counters_.scans_skipped;
+      return false;
+    }
+    next_map_t_ = detail::pipeline_advance(next_map_t_, t_s, 1.0 / params_.mapping_rate_hz);
+    const auto t0 = Clock::now();
+    const Pose2d pose = estimated_pose(t_s);
+    const Eigen::Isometry3d world_from_base =
+        PlanarFusion::pose3(pose.x, pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), pose.yaw);
+    const Eigen::Isometry3f world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
+    mapper_.update(points, world_from_sensor);
+    has_map_ = true;
+    ++counters_.scans_mapped;
+    if (planner_.has_path() && planner_.invalidated(mapper_.cost_view(), pose)) {
+      replan_requested_ = true;
+      replan_on_demand_ = true;
+    }
+    times_.map_ms = detail::pipeline_ms_since(t0);
+    return true;
+  }
+
+  /// Runs every stage that is due at time t_s (A*, sampler) and the controller; returns the
+  /// command to apply until the next step(). Never throws on the cycle.
+  PipelineCommand step(double t_s) {
+    PipelineCommand cmd;
+    if (!goal_) return follower_.stop(cmd, PipelineStatus::kNoGoal);
+    if (!has_map_ || !fusion_.initialized() || !std::isfinite(t_s)) {
+      return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
+    }
+    pose_ = estimated_pose(t_s);
+    if ((Eigen::Vector2d(pose_.x, pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
+      return follower_.stop(cmd, PipelineStatus::kArrived);
+    }
+    if (replan_requested_ || t_s + kTimeEps >= next_plan_t_) {
+      plan(t_s);
+      cmd.planned = true;
+    }
+    if (!planner_.has_path()) return follower_.stop(cmd, PipelineStatus::kStopped);
+    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, *goal_, t_s,
+                            counters_, times_);
+  }
+
+  /// Forgets the map, the path and the reference (the goal and the EKF stay).
+  void clear() {
+    mapper_.clear();
+    has_map_ = false;
+    planner_.forget_path();
+    follower_.clear();
+    replan_requested_ = true;
+  }
+
+  // ---- what the last cycles did (for tools, plots and tests) ---------------------------------------
+  /// Pose estimate used by the last step().
+  const Pose2d& pose() const { return pose_; }
+  /// The last A* result. Its `points` are what the sampler and pure pursuit follow; after a re-plan
+  /// that the hysteresis did not take (counters().plans_kept), `points` is the kept old path and the
+  /// other fields describe the search that was not taken.
+  const AStarResult& path() const { return planner_.result(); }
+  bool has_path() const { return planner_.has_path(); }
+  /// The first A* path after set_goal() (the paper's "initial plan").
+  const std::vector<Eigen::Vector2d>& first_path() const { return planner_.first_path(); }
+  /// The last sampler result and the reference the tracker follows (world poses every control step).
+  const ArcSamplerResult& sampler_result() const { return follower_.sampler_result(); }
+  bool has_sampler_result() const { return follower_.has_sampler_result(); }
+  const std::vector<Pose2d>& reference() const { return follower_.reference(); }
+  bool reference_valid() const { return follower_.reference_valid(); }
+  double reference_start_s() const { return follower_.reference_start_s(); }
+  const PipelineStageTimes& times() const { return times_; }
+  const PipelineCounters& counters() const { return counters_; }
+
+ private:
+  using Clock = detail::PipelineClock;
+  static constexpr double kTimeEps = detail::kPipelineTimeEps;
+
+  static const PipelineParams& checked(const PipelineParams& p) {
+    p.validate();
+    return p;
+  }
+
+  Pose2d estimated_pose(double t_s) const {
+    const PlanarEstimate e = fusion_.predicted(t_s);
+    return {e.x[PlanarModel::kX], e.x[PlanarModel::kY], e.x[PlanarModel::kYaw]};
+  }
+
+  void plan(double t_s) {
+    const auto t0 = Clock::now();
+    next_plan_t_ = detail::pipeline_advance(next_plan_t_, t_s, 1.0 / params_.astar_rate_hz);
+    const bool on_demand = replan_on_demand_;
+    if (on_demand) ++counters_.replans_on_demand;
+    replan_requested_ = false;
+    replan_on_demand_ = false;
+    planner_.plan(mapper_.cost_view(), pose_, *goal_, on_demand, counters_);
+    times_.plan_ms = detail::pipeline_ms_since(t0);
+  }
+
+  PipelineParams params_;
+  Mapper mapper_;
+  detail::PipelinePlanner planner_;
+  detail::PipelineFollower<N> follower_;
+  PlanarFusion fusion_;
+
+  std::optional<Eigen::Vector2d> goal_;
+  Pose2d pose_;
+  double next_map_t_ = -std::numeric_limits<double>::infinity();
+  double next_plan_t_ = -std::numeric_limits<double>::infinity();
+  bool has_map_ = false;
+  bool replan_requested_ = true;
+  bool replan_on_demand_ = false;
   PipelineStageTimes times_;
   PipelineCounters counters_;
 };
