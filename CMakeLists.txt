@@ -37,7 +37,9 @@ configure_file(cmake/version.hpp.in "${OFFROAD_GENERATED_INCLUDE_DIR}/offroad/ve
 add_library(offroad INTERFACE)
 add_library(offroad::offroad ALIAS offroad)
 target_compile_features(offroad INTERFACE cxx_std_17)
-target_link_libraries(offroad INTERFACE Eigen3::Eigen)
+# std::thread (ThreadedPipeline): Threads::Threads adds -pthread where the C library needs it.
+find_package(Threads REQUIRED)
+target_link_libraries(offroad INTERFACE Eigen3::Eigen Threads::Threads)
 target_include_directories(offroad INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${OFFROAD_GENERATED_INCLUDE_DIR}>

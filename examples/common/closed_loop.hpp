@@ -9,12 +9,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "offroad/core/math.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/hardware/warthog_vlp32c.hpp"
 #include "offroad/pipeline/pipeline.hpp"
+#include "offroad/pipeline/threaded_pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
@@ -34,7 +37,19 @@ struct ClosedLoopOptions {
   double odometry_speed_stddev_mps = 0.05;
   double odometry_speed_stddev_fraction = 0.05;
   double odometry_yaw_rate_stddev_radps = 0.2;
+  /// Threaded pipelines only (ThreadedPipeline): control periods between handing a scan to the
+  /// mapping thread and the first step() that must use its map. The loop then runs in lockstep
+  /// (SnapshotPolicy::kOnWait): the steps before see the previous map while the mapping thread
+  /// works, that step waits for the new one. 1 = the map is one control period (33 ms) late,
+  /// whatever the threads' scheduling, so a run is reproducible; 0 = no overlap (as synchronous).
+  int threaded_map_latency_steps = 1;
 };
+
+/// True for pipelines with a mapping thread (ThreadedPipeline and its presets).
+template <typename P, typename = void>
+struct IsThreadedPipeline : std::false_type {};
+template <typename P>
+struct IsThreadedPipeline<P, std::void_t<decltype(std::declval<P&>().wait_for_mapping())>> : std::true_type {};
 
 struct ClosedLoopResult {
   bool arrived = false;  ///< the pipeline reported arrival
@@ -59,7 +74,8 @@ inline double percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
-/// Runs `pipeline` (goal set here to the scenario's) in the scenario's world. `observe(pipeline,
+/// Runs `pipeline` (goal set here to the scenario's) in the scenario's world; Pipeline or
+/// ThreadedPipeline (lockstep, see ClosedLoopOptions::threaded_map_latency_steps). `observe(pipeline,
 /// vehicle, command, t)` is called after every control period (for figures); may be a no-op.
 template <typename PipelineT, typename Observer>
 ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipeline, const ClosedLoopOptions& options,
@@ -87,6 +103,10 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
   p0.diagonal() << 0.3 * 0.3, 0.3 * 0.3, 0.02 * 0.02, 0.01, 0.01;
   fusion.reset(0.0, x0, p0);
   pipeline.set_goal(scenario.goal_m);
+  constexpr bool kThreaded = IsThreadedPipeline<PipelineT>::value;
+  if constexpr (kThreaded) pipeline.set_snapshot_policy(SnapshotPolicy::kOnWait);
+  int steps_to_wait = -1;  // threaded: control periods until step() must see the last scan's map
+  std::uint64_t timed_snapshot = 0;  // threaded: last snapshot whose map time was recorded
 
   const auto feed = [&](const sim::VehicleMeasurements& m) {
     const double sv =
@@ -118,9 +138,23 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
       const bool mapped = pipeline.add_scan(t, points, car.state().z_m);
       const auto b = Clock::now();
       if (mapped) {
-        out.map_ms.push_back(pipeline.times().map_ms);
+        if constexpr (kThreaded) {
+          steps_to_wait = options.threaded_map_latency_steps;
+        } else {
+          out.map_ms.push_back(pipeline.times().map_ms);
+        }
         cycle += ms(a, b);
       }
+    }
+    if constexpr (kThreaded) {
+      // Not counted in the cycle: the wait stands for the time the mapping thread has on a robot.
+      if (steps_to_wait == 0) {
+        pipeline.wait_for_mapping();
+        const auto& snapshot = pipeline.snapshot();
+        if (snapshot.mapped && snapshot.sequence != timed_snapshot) out.map_ms.push_back(pipeline.times().map_ms);
+        timed_snapshot = snapshot.sequence;
+      }
+      if (steps_to_wait >= 0) --steps_to_wait;
     }
     const auto a = Clock::now();
     cmd = pipeline.step(t);
