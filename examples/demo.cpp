@@ -1,11 +1,16 @@
 // offroad_demo: the whole paper in closed loop on a simulated Warthog.
 //
 //   offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0]
-//                [--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]
+//                [--controller sampler|pure_pursuit] [--out DIR] [--time-limit S] [--threaded]
 //
 // Drives until arrival, the first collision or the time limit; writes DIR/<scenario>.png in the
 // paper's figure style and prints one summary line last. Exit status 0 when it arrived without a
 // collision, 1 otherwise, 2 for bad arguments.
+//
+// --threaded: WarthogVlp32cThreadedPipeline (mapping + A* on their own thread). The simulation
+// still advances in simulated time, in lockstep: each scan's map is waited for one control period
+// (33 ms of simulated time) after the scan was handed over, so the steps in between run while the
+// mapping thread works and a run is reproducible (ClosedLoopOptions::threaded_map_latency_steps).
 #include <Eigen/Core>
 
 #include <cmath>
@@ -19,6 +24,7 @@
 #include "common/closed_loop.hpp"
 #include "common/png_writer.hpp"
 #include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/hardware/warthog_vlp32c_threaded_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace {
@@ -34,12 +40,13 @@ struct Args {
   std::string controller = "sampler";
   std::string out_dir = "out";
   double time_limit_s = 0.0;  // 0: from the route length
+  bool threaded = false;
 };
 
 int usage(const char* problem) {
   std::fprintf(stderr,
                "offroad_demo: %s\nusage: offroad_demo --scenario cones|trail|forest|hills [--seed N] [--speed 3.0] "
-               "[--controller sampler|pure_pursuit] [--out DIR] [--time-limit S]\n",
+               "[--controller sampler|pure_pursuit] [--out DIR] [--time-limit S] [--threaded]\n",
                problem);
   return 2;
 }
@@ -50,6 +57,10 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
     if (k == "--help" || k == "-h") {
       problem = "help";
       return false;
+    }
+    if (k == "--threaded") {
+      a.threaded = true;
+      continue;
     }
     if (i + 1 >= argc) {
       problem = "missing value after " + k;
@@ -196,6 +207,117 @@ void write_figure(const Figure& f, const offroad::sim::Scenario& s, const std::v
   offroad::examples::write_png(path, img);
 }
 
+// One drive with either pipeline (the same components and parameters; see --threaded).
+template <typename PipelineT>
+int drive(const Args& args, const offroad::sim::Scenario& scenario,
+          const offroad::WarthogVlp32cPipelineParams& params) {
+  constexpr bool kThreaded = offroad::examples::IsThreadedPipeline<PipelineT>::value;
+  PipelineT pipeline(params);
+
+  offroad::examples::ClosedLoopOptions options;
+  options.vehicle.seed = args.seed;
+  options.lidar.seed = args.seed + 1000;
+  double route_m = 0.0;
+  for (std::size_t i = 1; i < scenario.route.size(); ++i) route_m += (scenario.route[i] - scenario.route[i - 1]).norm();
+  options.time_limit_s = args.time_limit_s > 0.0 ? args.time_limit_s : 2.0 * route_m / args.speed_mps + 20.0;
+
+  Figure fig = make_figure(scenario);
+  const double moments[] = {0.15, 0.4, 0.65, 0.9};  // fractions of the route at which candidates are drawn
+  const bool trace = std::getenv("OFFROAD_DEMO_TRACE") != nullptr;
+  double next_trace_s = 0.0;
+  auto observe = [&](PipelineT& p, const offroad::sim::VehicleSimulator& car, const offroad::PipelineCommand& cmd,
+                     double t) {
+    const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
+    if (trace && t >= next_trace_s) {  // one line per second on stderr
+      next_trace_s = t + 1.0;
+      const auto& path = p.path();
+      const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
+      std::fprintf(stderr,
+                   "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) status=%s v=%.2f w=%.2f astar=%s "
+                   "path_end=(%.1f,%.1f) clear=%.2f",
+                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.pose().x, p.pose().y,
+                   p.pose().yaw, offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
+                   offroad::to_string(path.status), end.x(), end.y(), car.clearance_m());
+      if (p.has_sampler_result()) {
+        const auto& r = p.sampler_result();
+        std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
+                     r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
+                     r.best.cost.heading, r.best.cost.curvature, r.lethal);
+      }
+      std::fprintf(stderr, "\n");
+    }
+    if (t >= fig.next_paint_s && p.has_path()) {
+      // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
+      // lockstep loop (latency 1 control period) this wait changes nothing: the next step() would
+      // have waited for the same map.
+      if constexpr (kThreaded) p.wait_for_mapping();
+      paint_cost(fig, p.mapper(), at, 12.0);
+      fig.next_paint_s = t + 0.5;
+    }
+    if (cmd.sampled && p.reference_valid() && t >= fig.next_chosen_s) {
+      std::vector<Eigen::Vector2d> line;
+      for (const auto& q : p.reference()) line.emplace_back(q.x, q.y);
+      fig.chosen.push_back(line);
+      fig.next_chosen_s = t + 1.0;
+    }
+    const double progress =
+        (at - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm() /
+        std::max(1.0, (scenario.goal_m - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm());
+    if (cmd.sampled && p.has_sampler_result() && fig.candidate_moments < 4 &&
+        progress >= moments[fig.candidate_moments]) {
+      ++fig.candidate_moments;
+      const auto& r = p.sampler_result();
+      for (const auto& c : r.candidates) {
+        if (c.index < 0) continue;
+        std::vector<Eigen::Vector2d> line;
+        const double horizon = p.sampler().params().horizon_s;
+        for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
+          const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
+          line.emplace_back(q.x, q.y);
+        }
+        fig.candidates.push_back(line);
+      }
+    }
+  };
+  const offroad::examples::ClosedLoopResult r =
+      offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
+  if constexpr (kThreaded) pipeline.wait_for_mapping();
+  paint_cost(fig, pipeline.mapper(),
+             r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
+
+  std::filesystem::create_directories(args.out_dir);
+  const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
+  write_figure(fig, scenario, pipeline.first_path(), r.driven, png);
+
+  const auto& c = pipeline.counters();
+  std::fprintf(
+      stderr,
+      "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu, kept %llu) samples=%llu (slowed %llu, "
+      "infeasible %llu) tracker_fallbacks=%llu stopped_cycles=%ld max_pose_error_m=%.2f final_goal_distance_m=%.2f\n",
+      png.c_str(), static_cast<unsigned long long>(c.plans), static_cast<unsigned long long>(c.replans_on_demand),
+      static_cast<unsigned long long>(c.plans_budget_exhausted), static_cast<unsigned long long>(c.plans_kept),
+      static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.samples_slowed),
+      static_cast<unsigned long long>(c.samples_infeasible), static_cast<unsigned long long>(c.tracker_fallbacks),
+      r.stopped_cycles, r.max_position_error_m, r.final_goal_distance_m);
+  if constexpr (kThreaded) {
+    const auto& st = pipeline.stats();
+    std::fprintf(
+        stderr, "offroad_demo: threaded: scans handed over %llu (dropped %llu), snapshots used %llu (skipped %llu)\n",
+        static_cast<unsigned long long>(st.scans_submitted), static_cast<unsigned long long>(st.scans_dropped),
+        static_cast<unsigned long long>(st.snapshots_taken), static_cast<unsigned long long>(st.snapshots_skipped));
+  }
+  const double cycle_max = r.cycle_ms.empty() ? 0.0 : *std::max_element(r.cycle_ms.begin(), r.cycle_ms.end());
+  using offroad::examples::percentile;
+  std::printf(
+      "scenario=%s controller=%s reached_goal=%d collisions=%d min_clearance_m=%.3f time_s=%.2f path_m=%.2f "
+      "cycles=%ld "
+      "map_ms_p50=%.3f plan_ms_p50=%.3f sample_ms_p50=%.3f control_ms_p50=%.3f cycle_ms_max=%.3f\n",
+      args.scenario.c_str(), args.controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s,
+      r.path_m, r.cycles, percentile(r.map_ms, 0.5), percentile(r.plan_ms, 0.5), percentile(r.sample_ms, 0.5),
+      percentile(r.control_ms, 0.5), cycle_max);
+  return r.arrived && r.collisions == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -210,99 +332,8 @@ int main(int argc, char** argv) {
     offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
     params.pipeline.controller = args.controller == "pure_pursuit" ? offroad::PipelineController::kPurePursuit
                                                                    : offroad::PipelineController::kSampler;
-    offroad::WarthogVlp32cPipeline pipeline(params);
-
-    offroad::examples::ClosedLoopOptions options;
-    options.vehicle.seed = args.seed;
-    options.lidar.seed = args.seed + 1000;
-    double route_m = 0.0;
-    for (std::size_t i = 1; i < scenario.route.size(); ++i)
-      route_m += (scenario.route[i] - scenario.route[i - 1]).norm();
-    options.time_limit_s = args.time_limit_s > 0.0 ? args.time_limit_s : 2.0 * route_m / args.speed_mps + 20.0;
-
-    Figure fig = make_figure(scenario);
-    const double moments[] = {0.15, 0.4, 0.65, 0.9};  // fractions of the route at which candidates are drawn
-    const bool trace = std::getenv("OFFROAD_DEMO_TRACE") != nullptr;
-    double next_trace_s = 0.0;
-    auto observe = [&](const offroad::WarthogVlp32cPipeline& p, const offroad::sim::VehicleSimulator& car,
-                       const offroad::PipelineCommand& cmd, double t) {
-      const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
-      if (trace && t >= next_trace_s) {  // one line per second on stderr
-        next_trace_s = t + 1.0;
-        const auto& path = p.path();
-        const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
-        std::fprintf(stderr,
-                     "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) status=%s v=%.2f w=%.2f astar=%s "
-                     "path_end=(%.1f,%.1f) clear=%.2f",
-                     t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.pose().x, p.pose().y,
-                     p.pose().yaw, offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
-                     offroad::to_string(path.status), end.x(), end.y(), car.clearance_m());
-        if (p.has_sampler_result()) {
-          const auto& r = p.sampler_result();
-          std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
-                       r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
-                       r.best.cost.heading, r.best.cost.curvature, r.lethal);
-        }
-        std::fprintf(stderr, "\n");
-      }
-      if (t >= fig.next_paint_s && p.has_path()) {
-        paint_cost(fig, p.mapper(), at, 12.0);
-        fig.next_paint_s = t + 0.5;
-      }
-      if (cmd.sampled && p.reference_valid() && t >= fig.next_chosen_s) {
-        std::vector<Eigen::Vector2d> line;
-        for (const auto& q : p.reference()) line.emplace_back(q.x, q.y);
-        fig.chosen.push_back(line);
-        fig.next_chosen_s = t + 1.0;
-      }
-      const double progress =
-          (at - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm() /
-          std::max(1.0, (scenario.goal_m - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm());
-      if (cmd.sampled && p.has_sampler_result() && fig.candidate_moments < 4 &&
-          progress >= moments[fig.candidate_moments]) {
-        ++fig.candidate_moments;
-        const auto& r = p.sampler_result();
-        for (const auto& c : r.candidates) {
-          if (c.index < 0) continue;
-          std::vector<Eigen::Vector2d> line;
-          const double horizon = p.sampler().params().horizon_s;
-          for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
-            const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
-            line.emplace_back(q.x, q.y);
-          }
-          fig.candidates.push_back(line);
-        }
-      }
-    };
-    const offroad::examples::ClosedLoopResult r =
-        offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
-    paint_cost(fig, pipeline.mapper(),
-               r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
-
-    std::filesystem::create_directories(args.out_dir);
-    const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
-    write_figure(fig, scenario, pipeline.first_path(), r.driven, png);
-
-    const auto& c = pipeline.counters();
-    std::fprintf(
-        stderr,
-        "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu, kept %llu) samples=%llu (slowed %llu, "
-        "infeasible %llu) tracker_fallbacks=%llu stopped_cycles=%ld max_pose_error_m=%.2f final_goal_distance_m=%.2f\n",
-        png.c_str(), static_cast<unsigned long long>(c.plans), static_cast<unsigned long long>(c.replans_on_demand),
-        static_cast<unsigned long long>(c.plans_budget_exhausted), static_cast<unsigned long long>(c.plans_kept),
-        static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.samples_slowed),
-        static_cast<unsigned long long>(c.samples_infeasible), static_cast<unsigned long long>(c.tracker_fallbacks),
-        r.stopped_cycles, r.max_position_error_m, r.final_goal_distance_m);
-    const double cycle_max = r.cycle_ms.empty() ? 0.0 : *std::max_element(r.cycle_ms.begin(), r.cycle_ms.end());
-    using offroad::examples::percentile;
-    std::printf(
-        "scenario=%s controller=%s reached_goal=%d collisions=%d min_clearance_m=%.3f time_s=%.2f path_m=%.2f "
-        "cycles=%ld "
-        "map_ms_p50=%.3f plan_ms_p50=%.3f sample_ms_p50=%.3f control_ms_p50=%.3f cycle_ms_max=%.3f\n",
-        args.scenario.c_str(), args.controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s,
-        r.path_m, r.cycles, percentile(r.map_ms, 0.5), percentile(r.plan_ms, 0.5), percentile(r.sample_ms, 0.5),
-        percentile(r.control_ms, 0.5), cycle_max);
-    return r.arrived && r.collisions == 0 ? 0 : 1;
+    return args.threaded ? drive<offroad::WarthogVlp32cThreadedPipeline>(args, scenario, params)
+                         : drive<offroad::WarthogVlp32cPipeline>(args, scenario, params);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "offroad_demo: %s\n", e.what());
     return 2;

@@ -105,7 +105,7 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
   pipeline.set_goal(scenario.goal_m);
   constexpr bool kThreaded = IsThreadedPipeline<PipelineT>::value;
   if constexpr (kThreaded) pipeline.set_snapshot_policy(SnapshotPolicy::kOnWait);
-  int steps_to_wait = -1;  // threaded: control periods until step() must see the last scan's map
+  int steps_to_wait = -1;            // threaded: control periods until step() must see the last scan's map
   std::uint64_t timed_snapshot = 0;  // threaded: last snapshot whose map time was recorded
 
   const auto feed = [&](const sim::VehicleMeasurements& m) {

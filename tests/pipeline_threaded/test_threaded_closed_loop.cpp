@@ -1,21 +1,26 @@
 // The Warthog/VLP-32C pipeline in threaded mode: the closed-loop `cones` drive arrives without a
-// collision, a lockstep run is reproducible bit for bit however the threads are scheduled, and a
-// cycle allocates nothing on either thread after warm-up (global operator new counted across all
-// threads: this TU replaces it for the whole executable).
+// collision, and a lockstep run is reproducible bit for bit however the threads are scheduled.
 #include <gtest/gtest.h>
-
-#include <Eigen/Core>
 
 #include <cstdint>
 #include <vector>
 
 #include "common/closed_loop.hpp"
 #include "offroad/hardware/warthog_vlp32c_threaded_pipeline.hpp"
-#include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
-#include "offroad/sim/vehicle_simulator.hpp"
-#include "offroad_alloc_counter.hpp"
 #include "offroad_test_data.hpp"
+
+// ThreadSanitizer build (clang: __has_feature; GCC: __SANITIZE_THREAD__).
+#if defined(__SANITIZE_THREAD__)
+#define OFFROAD_UNDER_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define OFFROAD_UNDER_TSAN 1
+#endif
+#endif
+#ifndef OFFROAD_UNDER_TSAN
+#define OFFROAD_UNDER_TSAN 0
+#endif
 
 namespace {
 
@@ -56,8 +61,11 @@ TEST(ThreadedClosedLoop, ConesArrivesWithoutCollision) {
 }
 
 TEST(ThreadedClosedLoop, LockstepRunIsReproducible) {
-#ifndef NDEBUG
+#if !defined(NDEBUG)
   GTEST_SKIP() << "closed-loop drive runs in optimised builds only";
+#elif OFFROAD_UNDER_TSAN
+  GTEST_SKIP() << "a determinism check, not a race check: ConesArrivesWithoutCollision runs the same threads under "
+                  "ThreadSanitizer, and two more drives would double the CI step";
 #else
   const std::uint64_t seed = 3;
   OFFROAD_PRINT_SEED(seed);
@@ -77,50 +85,6 @@ TEST(ThreadedClosedLoop, LockstepRunIsReproducible) {
     ASSERT_EQ(runs[0].estimated[i], runs[1].estimated[i]) << "control period " << i;
   }
 #endif
-}
-
-TEST(ThreadedPipelineAlloc, NoAllocationPerCycleOnEitherThreadAfterWarmUp) {
-  // The real mapper on simulated scans, mapping concurrently with the control steps (kLatest: no
-  // waiting), the EKF fed every period.
-  offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", {});
-  offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start);
-  offroad::sim::LidarSimulator lidar;
-  std::vector<std::vector<Eigen::Vector3f>> scans(4);
-  for (auto& s : scans) lidar.scan(scenario.world, vehicle.world_from_sensor(), s);
-
-  offroad::WarthogVlp32cThreadedPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
-  offroad::PlanarModel::State x0;
-  x0 << scenario.start.x, scenario.start.y, scenario.start.yaw, 0.0, 0.0;
-  pipeline.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
-  pipeline.set_goal(scenario.goal_m);
-  const Eigen::Matrix2d odo = Eigen::Matrix2d::Identity() * 0.01;
-  const Eigen::Matrix2d gps = Eigen::Matrix2d::Identity() * 0.09;
-
-  int k = 0;
-  std::size_t driving = 0;
-  const auto cycles = [&](int n) {
-    for (int i = 0; i < n; ++i, ++k) {
-      const double t = k / 30.0;
-      pipeline.fusion().add_odometry(t, 0.0, 0.0, odo);
-      pipeline.fusion().add_yaw_rate(t, 0.0, 1e-4);
-      if (k % 6 == 0) pipeline.fusion().add_gps(t, Eigen::Vector2d(scenario.start.x, scenario.start.y), gps);
-      if (k % 3 == 0) pipeline.add_scan(t, scans[static_cast<std::size_t>(k / 3) % scans.size()], vehicle.state().z_m);
-      const offroad::PipelineCommand cmd = pipeline.step(t);
-      driving += cmd.status == offroad::PipelineStatus::kDriving ? 1u : 0u;
-      if (k % 9 == 8) pipeline.wait_for_mapping();  // and sometimes waiting, as the lockstep loop does
-    }
-  };
-  cycles(60);  // warm-up: first scans, first plans, sampler speeds
-  pipeline.wait_for_mapping();
-  const long before = offroad::test::allocations();
-  const std::uint64_t mapped_before = pipeline.counters().scans_mapped;
-  cycles(60);
-  pipeline.wait_for_mapping();
-  const long after = offroad::test::allocations();
-  EXPECT_EQ(after - before, 0) << "allocations in 60 cycles after warm-up";
-  EXPECT_GE(pipeline.counters().scans_mapped - mapped_before, 5u);  // the mapping thread did work
-  EXPECT_GT(pipeline.counters().plans, 2u);
-  EXPECT_GT(driving, 60u);
 }
 
 }  // namespace

@@ -426,13 +426,11 @@ TEST(ThreadedPipeline, StressManyFastScansEverySnapshotConsistent) {
   EXPECT_EQ(inconsistency(p.snapshot()), "");
   EXPECT_GT(new_snapshots, 100u);
   EXPECT_GT(p.counters().scans_mapped, 300u);
-  std::printf("stress: %llu scans, %llu mapped, %llu dropped, %llu snapshots published, %llu taken, %llu skipped\n",
-              static_cast<unsigned long long>(st.scans_submitted),
-              static_cast<unsigned long long>(p.counters().scans_mapped),
-              static_cast<unsigned long long>(st.scans_dropped),
-              static_cast<unsigned long long>(p.snapshot().sequence),
-              static_cast<unsigned long long>(st.snapshots_taken),
-              static_cast<unsigned long long>(st.snapshots_skipped));
+  std::printf(
+      "stress: %llu scans, %llu mapped, %llu dropped, %llu snapshots published, %llu taken, %llu skipped\n",
+      static_cast<unsigned long long>(st.scans_submitted), static_cast<unsigned long long>(p.counters().scans_mapped),
+      static_cast<unsigned long long>(st.scans_dropped), static_cast<unsigned long long>(p.snapshot().sequence),
+      static_cast<unsigned long long>(st.snapshots_taken), static_cast<unsigned long long>(st.snapshots_skipped));
 }
 
 }  // namespace

@@ -14,8 +14,7 @@ namespace offroad {
 /// The paper's Warthog + VLP-32C loop, threaded (see ThreadedPipeline for the calls).
 class WarthogVlp32cThreadedPipeline : public ThreadedPipeline<WarthogTerrainMapper> {
  public:
-  explicit WarthogVlp32cThreadedPipeline(
-      const WarthogVlp32cPipelineParams& params = warthog_vlp32c_pipeline_params())
+  explicit WarthogVlp32cThreadedPipeline(const WarthogVlp32cPipelineParams& params = warthog_vlp32c_pipeline_params())
       : ThreadedPipeline<WarthogTerrainMapper>(checked(params).pipeline, std::in_place, params.mapper,
                                                SlopeLimitedCost(params.cost_params())) {}
 

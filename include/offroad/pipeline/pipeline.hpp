@@ -566,8 +566,8 @@ class Pipeline {
       cmd.planned = true;
     }
     if (!planner_.has_path()) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, *goal_, t_s,
-                            counters_, times_);
+    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, *goal_, t_s, counters_,
+                            times_);
   }
 
   /// Forgets the map, the path and the reference (the goal and the EKF stay).

@@ -204,8 +204,8 @@ class ThreadedPipeline {
     ScanSlot& slot = scans_.back();
     slot.t_s = t_s;
     slot.pose = estimated_pose(t_s);
-    const Eigen::Isometry3d world_from_base = PlanarFusion::pose3(slot.pose.x, slot.pose.y, base_z_m, fusion_.roll(),
-                                                                  fusion_.pitch(), slot.pose.yaw);
+    const Eigen::Isometry3d world_from_base =
+        PlanarFusion::pose3(slot.pose.x, slot.pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), slot.pose.yaw);
     slot.world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
     slot.clear_version = clear_version_;
     slot.points.clear();
@@ -328,7 +328,9 @@ class ThreadedPipeline {
     return s;
   }
 
-  void start() { worker_ = std::thread([this] { run(); }); }
+  void start() {
+    worker_ = std::thread([this] { run(); });
+  }
 
   bool mapping_idle() const {
     const std::lock_guard<std::mutex> lock(mutex_);

@@ -60,9 +60,9 @@ class TripleBuffer {
   static constexpr std::uint8_t kFresh = 0x4;
 
   std::array<T, 3> slots_;
-  std::uint8_t back_ = 0;                 ///< producer's slot (only the producer touches it)
+  std::uint8_t back_ = 0;                ///< producer's slot (only the producer touches it)
   std::atomic<std::uint8_t> shared_{1};  ///< middle slot index | kFresh when not yet acquired
-  std::uint8_t front_ = 2;                ///< consumer's slot (only the consumer touches it)
+  std::uint8_t front_ = 2;               ///< consumer's slot (only the consumer touches it)
 };
 
 }  // namespace offroad
