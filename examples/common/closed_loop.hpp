@@ -42,6 +42,8 @@ struct ClosedLoopOptions {
   /// (SnapshotPolicy::kOnWait): the steps before see the previous map while the mapping thread
   /// works, that step waits for the new one. 1 = the map is one control period (33 ms) late,
   /// whatever the threads' scheduling, so a run is reproducible; 0 = no overlap (as synchronous).
+  /// Keep it below the control periods per scan (3): a later wait would let a slow mapping thread
+  /// drop a scan, and the run would depend on the machine again.
   int threaded_map_latency_steps = 1;
 };
 
