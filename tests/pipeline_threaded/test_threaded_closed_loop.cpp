@@ -24,7 +24,7 @@
 
 namespace {
 
-offroad::examples::ClosedLoopOptions loop_options(std::uint64_t seed, double time_limit_s) {
+[[maybe_unused]] offroad::examples::ClosedLoopOptions loop_options(std::uint64_t seed, double time_limit_s) {
   offroad::examples::ClosedLoopOptions options;
   options.vehicle.seed = seed;
   options.lidar.seed = seed + 1000;
