@@ -230,16 +230,53 @@ TEST(PipelineBigJump, APoseJumpLongerThanTheMapClearsTheWholeMap) {
   const auto scan = big_scan(3, 50000, bad);
   ASSERT_TRUE(p.add_scan(0.0, scan));
   EXPECT_GT((p.mapper().fused().certainty.array() > 0.0f).count(), 10000);
-  // The estimate jumps 1 km (a re-initialisation after a GPS outage): the next scan, with no
-  // points, leaves a map with nothing observed and every cell at the unknown cost.
+  const auto observed_before = (p.mapper().fused().certainty.array() > 0.0f).count();
+  // The estimate jumps 1 km (a re-initialisation after a GPS outage). A scan without points
+  // changes nothing (TerrainMapper's no-data rule): the map stays where it was.
   x0 << 1000.0, -500.0, 0.0, 0.0, 0.0;
   p.fusion().reset(1.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
   ASSERT_TRUE(p.add_scan(1.0, std::vector<Eigen::Vector3f>{}));
-  EXPECT_EQ((p.mapper().fused().certainty.array() > 0.0f).count(), 0);
-  EXPECT_TRUE(p.mapper().fused().max_height_m.isNaN().all());
+  EXPECT_EQ((p.mapper().fused().certainty.array() > 0.0f).count(), observed_before);
+  EXPECT_EQ(p.counters().scans_without_data, 1u);
+  // The next scan with data recentres the map 1 km away and nothing of the first map is left:
+  // the cells observed, and their heights, are those of a pipeline that only ever saw this scan
+  // at the new pose. (Certainty differs: the first scan is still one of the n held.)
+  ASSERT_TRUE(p.add_scan(2.0, scan));
+  offroad::WarthogVlp32cPipeline fresh;
+  fresh.fusion().reset(2.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
+  ASSERT_TRUE(fresh.add_scan(2.0, scan));
+  const auto& a = p.mapper().fused();
+  const auto& b = fresh.mapper().fused();
+  EXPECT_EQ(a.geometry.origin_gx, b.geometry.origin_gx);
+  EXPECT_EQ(a.geometry.origin_gy, b.geometry.origin_gy);
+  EXPECT_TRUE(((a.certainty > 0.0f) == (b.certainty > 0.0f)).all());
+  EXPECT_EQ((a.certainty > 0.0f).count(), (b.certainty > 0.0f).count());
+  EXPECT_GT((a.certainty > 0.0f).count(), 10000);
+  EXPECT_TRUE((a.max_height_m.isNaN() == b.max_height_m.isNaN()).all());
+  const auto observed = b.certainty > 0.0f;
+  EXPECT_LT(observed.select((a.max_height_m - b.max_height_m).abs(), 0.0f).maxCoeff(), 1e-5f);
+  EXPECT_LT(observed.select((a.min_height_m - b.min_height_m).abs(), 0.0f).maxCoeff(), 1e-5f);
+  EXPECT_LT(observed.select((a.obstacle - b.obstacle).abs(), 0.0f).maxCoeff(), 1e-6f);
   // The map now sits around the sensor, 0.3 m ahead of the base.
-  EXPECT_NEAR(p.mapper().fused().geometry.cell_center(256, 256).x(), 1000.3, 0.2);
-  EXPECT_NEAR(p.mapper().fused().geometry.cell_center(256, 256).y(), -500.0, 0.2);
+  EXPECT_NEAR(a.geometry.cell_center(256, 256).x(), 1000.3, 0.2);
+  EXPECT_NEAR(a.geometry.cell_center(256, 256).y(), -500.0, 0.2);
+}
+
+TEST(PipelineEmptyScan, AFirstScanWithoutDataIsNoMap) {
+  offroad::WarthogVlp32cPipeline p;
+  offroad::PlanarModel::State x0;
+  x0 << 0.0, 0.0, 0.0, 0.0, 0.0;
+  p.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
+  p.set_goal({10.0, 0.0});
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<Eigen::Vector3f> rejected(1000, Eigen::Vector3f(nan, 1.0f, 0.0f));
+  ASSERT_TRUE(p.add_scan(0.0, std::vector<Eigen::Vector3f>{}));
+  ASSERT_TRUE(p.add_scan(0.1, rejected));
+  EXPECT_EQ(p.counters().scans_without_data, 2u);
+  // No map was made, so the pipeline neither plans nor drives on the blank map it was built with.
+  const auto cmd = p.step(0.15);
+  EXPECT_EQ(cmd.status, offroad::PipelineStatus::kWaitingForMap);
+  EXPECT_FALSE(cmd.planned);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -151,8 +152,9 @@ struct PipelineStageTimes {
 };
 
 struct PipelineCounters {
-  std::uint64_t scans_mapped = 0;
-  std::uint64_t scans_skipped = 0;  ///< faster than mapping_rate_hz, or no pose yet
+  std::uint64_t scans_mapped = 0;        ///< scans handed to the mapper
+  std::uint64_t scans_without_data = 0;  ///< of those, scans the mapper reported as changing nothing
+  std::uint64_t scans_skipped = 0;       ///< faster than mapping_rate_hz, or no pose yet
   std::uint64_t plans = 0;
   std::uint64_t replans_on_demand = 0;  ///< A* runs triggered by a lethal cell on the path
   std::uint64_t plans_budget_exhausted = 0;
@@ -172,6 +174,32 @@ inline constexpr double kPipelineTimeEps = 1e-9;
 inline double pipeline_ms_since(PipelineClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(PipelineClock::now() - t0).count();
 }
+template <typename R, typename = void>
+struct HasUpdatedFlag : std::false_type {};
+template <typename R>
+struct HasUpdatedFlag<R, std::void_t<decltype(std::declval<const R&>().updated)>> : std::true_type {};
+
+/// Runs mapper.update(points, pose); returns false when the mapper reports that the scan changed
+/// nothing (TerrainMapper: an empty scan, every point rejected, or a rejected pose — its
+/// `stats().updated`). A mapper whose update() returns nothing, or no `updated` flag, always counts
+/// as updated.
+template <typename Mapper, typename Points>
+bool pipeline_map_scan(Mapper& mapper, const Points& points, const Eigen::Isometry3f& world_from_sensor) {
+  using Result = decltype(mapper.update(points, world_from_sensor));
+  if constexpr (std::is_void_v<Result>) {
+    mapper.update(points, world_from_sensor);
+    return true;
+  } else {
+    using Plain = std::remove_cv_t<std::remove_reference_t<Result>>;
+    if constexpr (HasUpdatedFlag<Plain>::value) {
+      return static_cast<bool>(mapper.update(points, world_from_sensor).updated);
+    } else {
+      mapper.update(points, world_from_sensor);
+      return true;
+    }
+  }
+}
+
 /// Next due time after `now` on the grid next + k * period (keeps the phase; no catch-up bursts).
 inline double pipeline_advance(double next, double now, double period) {
   if (!(next > now - 10.0 * period)) return now + period;  // first run or a long pause
@@ -538,10 +566,13 @@ class Pipeline {
     const Eigen::Isometry3d world_from_base =
         PlanarFusion::pose3(pose.x, pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), pose.yaw);
     const Eigen::Isometry3f world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
-    mapper_.update(points, world_from_sensor);
-    has_map_ = true;
+    const bool updated = detail::pipeline_map_scan(mapper_, points, world_from_sensor);
+    // A scan without data leaves the map as it was: no map yet stays no map (the first map is
+    // placed by the first scan with data), and an unchanged map cannot invalidate the path.
+    has_map_ = has_map_ || updated;
     ++counters_.scans_mapped;
-    if (planner_.has_path() && planner_.invalidated(mapper_.cost_view(), pose)) {
+    if (!updated) ++counters_.scans_without_data;
+    if (updated && planner_.has_path() && planner_.invalidated(mapper_.cost_view(), pose)) {
       replan_requested_ = true;
       replan_on_demand_ = true;
     }

@@ -360,6 +360,7 @@ class ThreadedPipeline {
     last_sequence_ = s.sequence;
     ++stats_.snapshots_taken;
     counters_.scans_mapped = s.counters.scans_mapped;
+    counters_.scans_without_data = s.counters.scans_without_data;
     counters_.plans = s.counters.plans;
     counters_.replans_on_demand = s.counters.replans_on_demand;
     counters_.plans_budget_exhausted = s.counters.plans_budget_exhausted;
@@ -415,10 +416,11 @@ class ThreadedPipeline {
     if (scans_.acquire() && scans_.front().clear_version == m_clear_version_) {
       const ScanSlot& scan = scans_.front();
       const auto t0 = Clock::now();
-      mapper_.update(scan.points, scan.world_from_sensor);
-      m_has_map_ = true;
+      const bool updated = detail::pipeline_map_scan(mapper_, scan.points, scan.world_from_sensor);
+      m_has_map_ = m_has_map_ || updated;  // as in Pipeline::add_scan
       ++m_map_sequence_;
       ++m_counters_.scans_mapped;
+      if (!updated) ++m_counters_.scans_without_data;
       m_scan_t_ = scan.t_s;
       m_scan_pose_ = scan.pose;
       if (planner_.has_path() && planner_.invalidated(mapper_.cost_view(), m_scan_pose_)) {
