@@ -38,3 +38,18 @@ target_link_libraries(offroad_demo PRIVATE offroad_examples_common offroad_warni
 # offroad_compose_your_own: the same components composed for another robot and lidar.
 add_executable(offroad_compose_your_own compose_your_own.cpp)
 target_link_libraries(offroad_compose_your_own PRIVATE offroad_examples_common offroad_warnings)
+
+# offroad_soak: one pipeline driving world after world for simulated minutes or hours; checks
+# memory, NaN, collisions, allocations and cycle time (docs/robustness.md, "Soak"). It counts heap
+# allocations with the tests' replacement of operator new (tests/support, header only).
+add_executable(offroad_soak soak.cpp)
+target_include_directories(offroad_soak PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")
+target_link_libraries(offroad_soak PRIVATE offroad_examples_common offroad_warnings)
+
+if(OFFROAD_BUILD_TESTS AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+  # One simulated minute, run twice (two processes: same digest). Optimised builds only: a Debug /
+  # sanitizer build needs many minutes for it (CI runs the 10-minute soak on the g++ Release build).
+  add_test(NAME tools.soak_twice_1min
+           COMMAND "${CMAKE_COMMAND}" "-DSOAK=$<TARGET_FILE:offroad_soak>" -DMINUTES=1
+                   -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/soak_twice.cmake")
+endif()

@@ -189,8 +189,19 @@ class Pipeline {
     timed_.reserve(steps);
     ref_poses_.reserve(steps);
     ref_controls_.reserve(steps);
-    first_path_.reserve(4096);
-    previous_path_.reserve(4096);
+    // An A* path is a chain of expanded cells plus its two ends, so max_expansions + 2 bounds its
+    // length (the map's cell count does without a budget). Reserving that much here means no later,
+    // longer path allocates: with a fixed 4096 the soak saw 4-5 kB growths minutes into the run,
+    // and the swap with previous_path_ passed the smaller capacity around.
+    const GridGeometry& g = mapper_.cost_view().geometry();
+    const std::size_t map_cells = static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height);
+    const std::size_t longest =
+        params_.astar.max_expansions > 0 ? std::min(params_.astar.max_expansions + 2, map_cells) : map_cells;
+    astar_result_.cells.reserve(longest);
+    astar_result_.points.reserve(longest);
+    if (params_.astar.shortcut) astar_result_.shortcut.reserve(longest);
+    first_path_.reserve(longest);
+    previous_path_.reserve(longest);
   }
 
  public:

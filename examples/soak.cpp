@@ -1,0 +1,342 @@
+// offroad_soak: drives the simulated Warthog for a long simulated time with ONE pipeline, world
+// after world, and checks that nothing degrades.
+//
+//   offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] [--azimuth-step-deg 0.2]
+//                [--warmup-minutes 1] [--leg-time-limit-s 120]
+//
+// Worlds: the four scenarios (cones, trail, forest, hills) for two seeds, built once; the vehicle
+// drives to each world's goal, stops, and drives on into the next world, which is placed so that
+// its start is where the vehicle stands (examples/common/closed_loop_driver.hpp): the pipeline,
+// its EKF, its map and its clock are never re-created or reset, and after an hour the vehicle is
+// kilometres from where it started. Checks, over the whole run:
+//   - no collision (true footprint against true obstacles);
+//   - no NaN in any output: commands, the pose estimate, the cost map (every published cell);
+//   - no heap allocation inside the pipeline's calls after the warm-up;
+//   - resident memory (/proc/self/statm) flat after the warm-up (within kRssToleranceKb);
+//   - cycle time flat: the last minute's p50 at most 1.5 x the first's (+ 0.05 ms for timer noise).
+// One line per simulated minute, a detail line, then the summary line (a contract):
+//   soak minutes=<m> cycles=<N> collisions=<N> nan=<N> rss_kb_start=<k> rss_kb_end=<k>
+//        cycle_ms_p50_first=<t> cycle_ms_p50_last=<t> ok=<0|1>
+// Exit status 0 when ok, 1 otherwise, 2 for bad arguments. The detail line carries a digest
+// (FNV-1a over every command, every A* path, the true trajectory and the final cost map): two
+// runs with the same arguments print the same digest.
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "common/closed_loop_driver.hpp"
+#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/sim/scenario.hpp"
+#include "offroad_alloc_counter.hpp"
+
+namespace {
+
+using offroad::PipelineStatus;
+using offroad::WarthogVlp32cPipeline;
+using Driver = offroad::examples::ClosedLoopDriver<WarthogVlp32cPipeline>;
+
+/// Resident memory may move by a few pages (stack, libc); a leak of one buffer per cycle would
+/// grow it by megabytes within minutes.
+constexpr long kRssToleranceKb = 1024;
+
+struct Args {
+  double minutes = 10.0;
+  std::uint64_t seed = 1;
+  double speed_mps = 3.0;
+  double azimuth_step_deg = offroad::hardware::kVlp32c.azimuth_step_deg;
+  double warmup_minutes = 1.0;
+  double leg_time_limit_s = 120.0;
+};
+
+int usage(const std::string& problem) {
+  std::fprintf(stderr,
+               "offroad_soak: %s\nusage: offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] "
+               "[--azimuth-step-deg 0.2] [--warmup-minutes 1] [--leg-time-limit-s 120]\n",
+               problem.c_str());
+  return 2;
+}
+
+bool parse(int argc, char** argv, Args& a, std::string& problem) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (i + 1 >= argc) {
+      problem = k == "--help" || k == "-h" ? "help" : "missing value after " + k;
+      return false;
+    }
+    const std::string v = argv[++i];
+    try {
+      std::size_t used = 0;
+      if (k == "--minutes") {
+        a.minutes = std::stod(v, &used);
+      } else if (k == "--seed") {
+        a.seed = std::stoull(v, &used);
+      } else if (k == "--speed") {
+        a.speed_mps = std::stod(v, &used);
+      } else if (k == "--azimuth-step-deg") {
+        a.azimuth_step_deg = std::stod(v, &used);
+      } else if (k == "--warmup-minutes") {
+        a.warmup_minutes = std::stod(v, &used);
+      } else if (k == "--leg-time-limit-s") {
+        a.leg_time_limit_s = std::stod(v, &used);
+      } else {
+        problem = "unknown option " + k;
+        return false;
+      }
+      if (used != v.size()) throw std::invalid_argument(v);
+    } catch (const std::exception&) {
+      problem = "bad value '" + v + "' for " + k;
+      return false;
+    }
+  }
+  if (!(a.minutes > 0.0 && a.minutes <= 24.0 * 60.0)) problem = "--minutes must be in (0, 1440]";
+  if (!(a.speed_mps > 0.0 && a.speed_mps <= offroad::hardware::kWarthog.max_speed_mps))
+    problem = "--speed must be in (0, 4.5] m/s";
+  if (!(a.azimuth_step_deg >= 0.05 && a.azimuth_step_deg <= 5.0)) problem = "--azimuth-step-deg must be in [0.05, 5]";
+  if (!(a.warmup_minutes >= 0.0)) problem = "--warmup-minutes must be >= 0";
+  if (!(a.leg_time_limit_s >= 10.0)) problem = "--leg-time-limit-s must be >= 10";
+  return problem.empty();
+}
+
+/// Resident set size from /proc/self/statm, kB (0 where /proc is absent).
+long rss_kb() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return 0;
+  long size = 0, resident = 0;
+  const int n = std::fscanf(f, "%ld %ld", &size, &resident);
+  std::fclose(f);
+  if (n != 2) return 0;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/// FNV-1a, 64 bit, over the bytes of values (doubles compared bit for bit).
+struct Digest {
+  std::uint64_t h = 1469598103934665603ULL;
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ULL;
+  }
+  template <typename T>
+  void value(const T& v) {
+    bytes(&v, sizeof(v));
+  }
+};
+
+/// p50 / max of `v` (reordered in place).
+double p50(std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+template <typename Mapper>
+bool cost_map_has_nan(const Mapper& mapper) {
+  const auto& c = mapper.cost();
+  const float* d = c.data();
+  const Eigen::Index n = c.size();
+  bool nan = false;
+  for (Eigen::Index i = 0; i < n; ++i) nan |= std::isnan(d[i]);
+  return nan;
+}
+
+enum class Phase { kDriving, kSettling, kFlushing };
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  std::string problem;
+  if (!parse(argc, argv, args, problem)) return usage(problem);
+  const auto wall0 = std::chrono::steady_clock::now();
+  try {
+    // ---- the worlds, built once (the simulator's allocations stay out of the run) ----------------
+    std::vector<offroad::sim::Scenario> worlds;
+    for (std::uint64_t s = 0; s < 2; ++s) {
+      for (const auto name : offroad::sim::kScenarioNames) {
+        offroad::sim::ScenarioParams sp;
+        sp.seed = args.seed + s;
+        worlds.push_back(offroad::sim::make_scenario(name, sp));
+      }
+    }
+    const double warmup_s = std::min(60.0 * args.warmup_minutes, 30.0 * args.minutes);
+    std::printf("soak_config minutes=%g seed=%" PRIu64 " speed_mps=%g azimuth_step_deg=%g worlds=%zu warmup_s=%g\n",
+                args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds.size(), warmup_s);
+    std::fflush(stdout);
+
+    WarthogVlp32cPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(args.speed_mps));
+    offroad::examples::ClosedLoopDriverOptions options;
+    options.lidar.azimuth_step_deg = args.azimuth_step_deg;
+    options.lidar.seed = args.seed + 1000;
+    options.allocation_count = &offroad::test::allocations;
+    Driver driver(pipeline, options);
+
+    const double end_s = 60.0 * args.minutes;
+    const double control_hz = pipeline.params().control_rate_hz;
+    std::vector<double> minute_cycle_ms, minute_map_ms;
+    minute_cycle_ms.reserve(static_cast<std::size_t>(70.0 * control_hz));
+    minute_map_ms.reserve(static_cast<std::size_t>(70.0 * pipeline.params().mapping_rate_hz));
+    std::vector<double> minute_p50;
+    minute_p50.reserve(static_cast<std::size_t>(args.minutes) + 2);
+
+    long cycles = 0, nan_cycles = 0, legs = 0, arrivals = 0, timeouts = 0;
+    long allocs_warmup = 0, allocs_after = 0;
+    long status_counts[6] = {0, 0, 0, 0, 0, 0};
+    double cycle_ms_max_all = 0.0;
+    long rss_start = 0, rss_end = 0, rss_max_after = 0;
+    Digest digest;
+
+    std::size_t world = 0;
+    driver.enter(worlds[world], args.seed);
+    driver.set_goal_in_scenario(worlds[world].goal_m);
+    allocs_warmup += driver.call_allocations();
+    ++legs;
+    Phase phase = Phase::kDriving;
+    double phase_t0 = 0.0;
+    double next_report_s = 60.0;
+    int minute = 0;
+    long minute_nan = 0, minute_allocs = 0;
+    int collisions_before = 0;
+    long call_allocs_seen = driver.call_allocations();
+    bool warm = false;
+
+    while (driver.time_s() < end_s - 1e-9) {
+      const offroad::examples::DriverCycle& c = driver.tick();
+      ++cycles;
+      const offroad::PipelineCommand& cmd = c.command;
+      // ---- checks on every output ----
+      bool nan = !std::isfinite(cmd.speed_mps) || !std::isfinite(cmd.yaw_rate_radps);
+      const offroad::Pose2d est = pipeline.fusion().pose();
+      nan |= !std::isfinite(est.x) || !std::isfinite(est.y) || !std::isfinite(est.yaw);
+      if (cmd.status != PipelineStatus::kWaitingForMap && cmd.status != PipelineStatus::kNoGoal) {
+        const offroad::Pose2d& used = pipeline.pose();
+        nan |= !std::isfinite(used.x) || !std::isfinite(used.y) || !std::isfinite(used.yaw);
+      }
+      if (c.mapped) nan |= cost_map_has_nan(pipeline.mapper());
+      nan_cycles += nan ? 1 : 0;
+      minute_nan += nan ? 1 : 0;
+      const long allocs = c.allocations + (driver.call_allocations() - call_allocs_seen);
+      call_allocs_seen = driver.call_allocations();
+      (warm ? allocs_after : allocs_warmup) += allocs;
+      minute_allocs += allocs;
+      minute_cycle_ms.push_back(c.cycle_ms);
+      if (c.mapped) minute_map_ms.push_back(pipeline.times().map_ms);
+      cycle_ms_max_all = std::max(cycle_ms_max_all, c.cycle_ms);
+      ++status_counts[static_cast<int>(cmd.status)];
+      // ---- the digest: commands, trajectory, A* paths ----
+      digest.value(cmd.speed_mps);
+      digest.value(cmd.yaw_rate_radps);
+      digest.value(static_cast<int>(cmd.status));
+      const offroad::Pose2d truth = driver.true_pose();
+      digest.value(truth.x);
+      digest.value(truth.y);
+      digest.value(truth.yaw);
+      if (cmd.planned) {
+        for (const Eigen::Vector2d& p : pipeline.path().points) digest.bytes(p.data(), sizeof(double) * 2);
+      }
+
+      // ---- the task: drive to the goal, stop, go on into the next world ----
+      const double t = driver.time_s();
+      switch (phase) {
+        case Phase::kDriving:
+          if (cmd.status == PipelineStatus::kArrived || driver.leg_time_s() > args.leg_time_limit_s) {
+            (cmd.status == PipelineStatus::kArrived ? arrivals : timeouts) += 1;
+            phase = Phase::kSettling;
+            phase_t0 = t;
+          }
+          break;
+        case Phase::kSettling:  // until the wheels stand still (or 3 s)
+          if ((std::abs(driver.true_speed_mps()) < 0.02 && std::abs(driver.vehicle().state().yaw_rate_radps) < 0.02) ||
+              t - phase_t0 > 3.0) {
+            world = (world + 1) % worlds.size();
+            driver.enter(worlds[world], args.seed + static_cast<std::uint64_t>(legs));
+            phase = Phase::kFlushing;
+            phase_t0 = t;
+          }
+          break;
+        case Phase::kFlushing:  // the old goal (arrived) while the old world leaves the ring of scans
+          if (t - phase_t0 >= 1.2) {
+            driver.set_goal_in_scenario(worlds[world].goal_m);
+            ++legs;
+            phase = Phase::kDriving;
+          }
+          break;
+      }
+
+      if (!warm && t >= warmup_s - 1e-9) {
+        warm = true;
+        rss_start = rss_kb();
+      }
+      // ---- one line per simulated minute (and the last, partial one) ----
+      if (t >= next_report_s - 1e-9 || t >= end_s - 1e-9) {
+        ++minute;
+        const long rss = rss_kb();
+        if (warm) rss_max_after = std::max(rss_max_after, rss);
+        rss_end = rss;
+        const long minute_collisions = driver.collisions() - collisions_before;
+        collisions_before = driver.collisions();
+        double cycle_max = 0.0;
+        for (double v : minute_cycle_ms) cycle_max = std::max(cycle_max, v);
+        const double cp50 = p50(minute_cycle_ms);
+        const double mp50 = p50(minute_map_ms);
+        minute_p50.push_back(cp50);
+        std::printf(
+            "minute=%d t_s=%.1f cycles=%ld legs=%ld arrived=%ld collisions=%ld nan=%ld allocs=%ld rss_kb=%ld "
+            "cycle_ms_p50=%.3f cycle_ms_max=%.3f map_ms_p50=%.3f distance_m=%.0f\n",
+            minute, t, cycles, legs, arrivals, minute_collisions, minute_nan, minute_allocs, rss, cp50, cycle_max, mp50,
+            driver.distance_m());
+        std::fflush(stdout);
+        minute_cycle_ms.clear();
+        minute_map_ms.clear();
+        minute_nan = minute_allocs = 0;
+        next_report_s += 60.0;
+      }
+    }
+    if (rss_start == 0) rss_start = rss_end;
+
+    // The final cost map closes the digest.
+    {
+      const auto& cost = pipeline.mapper().cost();
+      digest.bytes(cost.data(), sizeof(float) * static_cast<std::size_t>(cost.size()));
+    }
+    const int collisions = driver.collisions();
+    const double first = minute_p50.empty() ? 0.0 : minute_p50.front();
+    const double last = minute_p50.empty() ? 0.0 : minute_p50.back();
+    const bool rss_flat = rss_max_after - rss_start <= kRssToleranceKb;
+    const bool time_flat = last <= 1.5 * first + 0.05;
+    const bool ok = collisions == 0 && nan_cycles == 0 && allocs_after == 0 && rss_flat && time_flat;
+    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    const auto& k = pipeline.counters();
+    std::printf(
+        "soak_detail legs=%ld arrived=%ld timeouts=%ld distance_m=%.0f allocs_warmup=%ld allocs_after_warmup=%ld "
+        "rss_kb_max_after_warmup=%ld cycle_ms_max=%.3f driving=%ld slowed=%ld stopped=%ld arrived_cycles=%ld "
+        "plans=%" PRIu64 " replans_on_demand=%" PRIu64 " plans_kept=%" PRIu64 " budget_hits=%" PRIu64
+        " samples_slowed=%" PRIu64 " samples_infeasible=%" PRIu64 " tracker_fallbacks=%" PRIu64
+        " rss_flat=%d time_flat=%d wall_s=%.1f digest=%016" PRIx64 "\n",
+        legs, arrivals, timeouts, driver.distance_m(), allocs_warmup, allocs_after, rss_max_after, cycle_ms_max_all,
+        status_counts[static_cast<int>(PipelineStatus::kDriving)],
+        status_counts[static_cast<int>(PipelineStatus::kSlowed)],
+        status_counts[static_cast<int>(PipelineStatus::kStopped)],
+        status_counts[static_cast<int>(PipelineStatus::kArrived)], k.plans, k.replans_on_demand, k.plans_kept,
+        k.plans_budget_exhausted, k.samples_slowed, k.samples_infeasible, k.tracker_fallbacks, rss_flat ? 1 : 0,
+        time_flat ? 1 : 0, wall_s, digest.h);
+    std::printf(
+        "soak minutes=%g cycles=%ld collisions=%d nan=%ld rss_kb_start=%ld rss_kb_end=%ld cycle_ms_p50_first=%.3f "
+        "cycle_ms_p50_last=%.3f ok=%d\n",
+        args.minutes, cycles, collisions, nan_cycles, rss_start, rss_end, first, last, ok ? 1 : 0);
+    return ok ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "offroad_soak: %s\n", e.what());
+    return 2;
+  }
+}
