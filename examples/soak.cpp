@@ -12,9 +12,13 @@
 //   - no collision (true footprint against true obstacles);
 //   - no NaN in any output: commands, the pose estimate, the cost map (every published cell);
 //   - no heap allocation inside the pipeline's calls after the warm-up;
-//   - resident memory (/proc/self/statm) flat after the warm-up (within kRssToleranceKb);
+//   - resident memory (/proc/self/statm) flat after the warm-up (within kRssToleranceKb: the
+//     pipeline allocates its worst-case buffers up front and touches some of their pages only
+//     later, e.g. A* nodes in a direction not searched before, so RSS creeps up by a few hundred kB
+//     and saturates; a leak grows without bound);
 //   - cycle time flat: the last minute's p50 at most 1.5 x the first's (+ 0.05 ms for timer noise).
-// One line per simulated minute, a detail line, then the summary line (a contract):
+// One line per simulated minute (allocs: inside pipeline calls; allocs_process: the whole program,
+// simulator included), a detail line, then the summary line (a contract):
 //   soak minutes=<m> cycles=<N> collisions=<N> nan=<N> rss_kb_start=<k> rss_kb_end=<k>
 //        cycle_ms_p50_first=<t> cycle_ms_p50_last=<t> ok=<0|1>
 // Exit status 0 when ok, 1 otherwise, 2 for bad arguments. The detail line carries a digest
@@ -108,15 +112,23 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
   return problem.empty();
 }
 
-/// Resident set size from /proc/self/statm, kB (0 where /proc is absent).
-long rss_kb() {
+/// Virtual size and resident set size from /proc/self/statm, kB (0 where /proc is absent).
+struct Memory {
+  long vm_kb = 0;
+  long rss_kb = 0;
+};
+Memory memory() {
+  Memory m;
   std::FILE* f = std::fopen("/proc/self/statm", "r");
-  if (f == nullptr) return 0;
+  if (f == nullptr) return m;
   long size = 0, resident = 0;
   const int n = std::fscanf(f, "%ld %ld", &size, &resident);
   std::fclose(f);
-  if (n != 2) return 0;
-  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+  if (n != 2) return m;
+  const long page_kb = sysconf(_SC_PAGESIZE) / 1024;
+  m.vm_kb = size * page_kb;
+  m.rss_kb = resident * page_kb;
+  return m;
 }
 
 /// FNV-1a, 64 bit, over the bytes of values (doubles compared bit for bit).
@@ -209,6 +221,7 @@ int main(int argc, char** argv) {
     int collisions_before = 0;
     long call_allocs_seen = driver.call_allocations();
     bool warm = false;
+    long process_allocs_seen = offroad::test::allocations();
 
     while (driver.time_s() < end_s - 1e-9) {
       const offroad::examples::DriverCycle& c = driver.tick();
@@ -232,6 +245,14 @@ int main(int argc, char** argv) {
       minute_cycle_ms.push_back(c.cycle_ms);
       if (c.mapped) minute_map_ms.push_back(pipeline.times().map_ms);
       cycle_ms_max_all = std::max(cycle_ms_max_all, c.cycle_ms);
+      if (c.collided) {
+        const offroad::Pose2d p = driver.true_pose();
+        std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
+                    " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
+                    "status=%s\n",
+                    c.t_s, legs, worlds[world].name.c_str(), worlds[world].seed, driver.leg_time_s(), p.x, p.y,
+                    driver.true_speed_mps(), offroad::to_string(cmd.status));
+      }
       ++status_counts[static_cast<int>(cmd.status)];
       // ---- the digest: commands, trajectory, A* paths ----
       digest.value(cmd.speed_mps);
@@ -275,12 +296,15 @@ int main(int argc, char** argv) {
 
       if (!warm && t >= warmup_s - 1e-9) {
         warm = true;
-        rss_start = rss_kb();
+        rss_start = memory().rss_kb;
       }
       // ---- one line per simulated minute (and the last, partial one) ----
       if (t >= next_report_s - 1e-9 || t >= end_s - 1e-9) {
         ++minute;
-        const long rss = rss_kb();
+        const Memory mem = memory();
+        const long rss = mem.rss_kb;
+        const long all_allocs = offroad::test::allocations() - process_allocs_seen;
+        process_allocs_seen = offroad::test::allocations();
         if (warm) rss_max_after = std::max(rss_max_after, rss);
         rss_end = rss;
         const long minute_collisions = driver.collisions() - collisions_before;
@@ -291,10 +315,10 @@ int main(int argc, char** argv) {
         const double mp50 = p50(minute_map_ms);
         minute_p50.push_back(cp50);
         std::printf(
-            "minute=%d t_s=%.1f cycles=%ld legs=%ld arrived=%ld collisions=%ld nan=%ld allocs=%ld rss_kb=%ld "
-            "cycle_ms_p50=%.3f cycle_ms_max=%.3f map_ms_p50=%.3f distance_m=%.0f\n",
-            minute, t, cycles, legs, arrivals, minute_collisions, minute_nan, minute_allocs, rss, cp50, cycle_max, mp50,
-            driver.distance_m());
+            "minute=%d t_s=%.1f cycles=%ld legs=%ld arrived=%ld collisions=%ld nan=%ld allocs=%ld allocs_process=%ld "
+            "rss_kb=%ld vm_kb=%ld cycle_ms_p50=%.3f cycle_ms_max=%.3f map_ms_p50=%.3f distance_m=%.0f\n",
+            minute, t, cycles, legs, arrivals, minute_collisions, minute_nan, minute_allocs, all_allocs, rss, mem.vm_kb,
+            cp50, cycle_max, mp50, driver.distance_m());
         std::fflush(stdout);
         minute_cycle_ms.clear();
         minute_map_ms.clear();

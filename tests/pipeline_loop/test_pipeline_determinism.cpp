@@ -1,8 +1,8 @@
 // The same inputs give bit-identical maps, paths and commands: the same closed-loop drive (cones,
-// then into forest with the same pipeline) run twice in one process with fresh objects matches
-// bit for bit in every command, every A* path, the trajectory, the estimate and the final cost
-// map; a run with one different noise seed does not (so the comparison can fail). Across
-// processes, the soak tool's digest is compared by a CTest script (examples/tests/soak_twice.cmake).
+// then into forest with the same pipeline; shortened in Debug builds) run twice in one process with fresh objects
+// matches bit for bit in every command, every A* path, the trajectory, the estimate and the final cost map; a run with
+// one different noise seed does not (so the comparison can fail). Across processes, the soak tool's digest is compared
+// by a CTest script (examples/tests/soak_twice.cmake).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -30,18 +30,18 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
-Record drive(std::uint64_t seed, std::uint64_t vehicle_seed) {
-  offroad::sim::ScenarioParams sp;
-  sp.seed = seed;
-  const offroad::sim::Scenario cones = offroad::sim::make_scenario("cones", sp);
-  const offroad::sim::Scenario forest = offroad::sim::make_scenario("forest", sp);
+/// One drive with fresh objects (pipeline, driver, simulated vehicle and lidar) through the two
+/// worlds (inputs, never modified).
+Record drive(const offroad::sim::Scenario& first, const offroad::sim::Scenario& second, std::uint64_t seed,
+             std::uint64_t vehicle_seed, double leg_s, double azimuth_step_deg) {
   offroad::WarthogVlp32cPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
   offroad::examples::ClosedLoopDriverOptions options;
   options.lidar.seed = seed + 1000;
+  options.lidar.azimuth_step_deg = azimuth_step_deg;
   offroad::examples::ClosedLoopDriver<offroad::WarthogVlp32cPipeline> driver(pipeline, options);
   Record r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  offroad::test::drive_legs(driver, {{&cones, 30.0}, {&forest, 30.0}}, vehicle_seed,
+  offroad::test::drive_legs(driver, {{&first, leg_s}, {&second, leg_s}}, vehicle_seed,
                             [&](const auto& d, const offroad::examples::DriverCycle& c, std::size_t) {
                               r.commands.insert(r.commands.end(), {c.command.speed_mps, c.command.yaw_rate_radps,
                                                                    static_cast<double>(c.command.status)});
@@ -64,14 +64,22 @@ Record drive(std::uint64_t seed, std::uint64_t vehicle_seed) {
 }
 
 TEST(PipelineLoopDeterminism, SameInputsGiveBitIdenticalRuns) {
-#ifndef NDEBUG
-  GTEST_SKIP() << "closed-loop drive runs in Release builds only (minutes under Debug/ASan)";
-#else
   const std::uint64_t seed = 3;
   OFFROAD_PRINT_SEED(seed);
-  const Record a = drive(seed, seed);
-  const Record b = drive(seed, seed);
-  ASSERT_GT(a.commands.size(), 3u * 900u);  // two legs, about 30 s
+  offroad::sim::ScenarioParams sp;
+  sp.seed = seed;
+  const offroad::sim::Scenario cones = offroad::sim::make_scenario("cones", sp);
+#ifdef NDEBUG
+  const offroad::sim::Scenario second = offroad::sim::make_scenario("forest", sp);
+  const double leg_s = 30.0, azimuth_step_deg = 0.2;  // both legs to their goals (~40 s)
+#else
+  // Debug / sanitizer builds: cones twice, the first 2 s of each leg, a coarse lidar (the full
+  // drive takes many minutes there).
+  const offroad::sim::Scenario& second = cones;
+  const double leg_s = 2.0, azimuth_step_deg = 2.0;
+#endif
+  const Record a = drive(cones, second, seed, seed, leg_s, azimuth_step_deg);
+  const Record b = drive(cones, second, seed, seed, leg_s, azimuth_step_deg);
   EXPECT_TRUE(same_bits(a.commands, b.commands));
   EXPECT_TRUE(same_bits(a.paths, b.paths));
   EXPECT_TRUE(same_bits(a.trajectory, b.trajectory));
@@ -79,18 +87,21 @@ TEST(PipelineLoopDeterminism, SameInputsGiveBitIdenticalRuns) {
   EXPECT_TRUE(same_bits(a.cost_map, b.cost_map));
   EXPECT_TRUE(same_bits(a.height_map, b.height_map));
   EXPECT_EQ(a.collisions, 0);
-  // The maps hold something: lethal cells (the forest's trunks) and known heights.
+  // The runs did something: plans, lethal cells (cones, trunks) and known heights.
   long lethal = 0, known = 0;
   for (float c : a.cost_map) lethal += offroad::is_lethal(c);
   for (float h : a.height_map) known += !std::isnan(h);
-  EXPECT_GT(lethal, 100);
-  EXPECT_GT(known, 10000);
-  // One different vehicle noise seed: different commands and paths (the comparison can fail).
-  const Record c = drive(seed, seed + 1);
+  EXPECT_GT(a.paths.size(), 100u);
+  EXPECT_GT(lethal, 20);
+  EXPECT_GT(known, 1000);
+#ifdef NDEBUG
+  EXPECT_GT(a.commands.size(), 3u * 900u);  // two legs, about 40 s
+#endif
+  // One different vehicle noise seed: different commands, trajectory and map (the comparison can fail).
+  const Record c = drive(cones, second, seed, seed + 1, leg_s, azimuth_step_deg);
   EXPECT_FALSE(same_bits(a.commands, c.commands));
   EXPECT_FALSE(same_bits(a.trajectory, c.trajectory));
   EXPECT_FALSE(same_bits(a.cost_map, c.cost_map));
-#endif
 }
 
 }  // namespace

@@ -193,7 +193,8 @@ class Pipeline {
     // length (the map's cell count does without a budget). Reserving that much here means no later,
     // longer path allocates: with a fixed 4096 the soak saw 4-5 kB growths minutes into the run,
     // and the swap with previous_path_ passed the smaller capacity around.
-    const GridGeometry& g = mapper_.cost_view().geometry();
+    const CostView view = mapper_.cost_view();  // geometry() refers into the view: keep it alive
+    const GridGeometry& g = view.geometry();
     const std::size_t map_cells = static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height);
     const std::size_t longest =
         params_.astar.max_expansions > 0 ? std::min(params_.astar.max_expansions + 2, map_cells) : map_cells;
