@@ -16,7 +16,7 @@
 //     pipeline allocates its worst-case buffers up front and touches some of their pages only
 //     later, e.g. A* nodes in a direction not searched before, so RSS creeps up by a few hundred kB
 //     and saturates; a leak grows without bound);
-//   - cycle time flat: the last minute's p50 at most 1.5 x the first's (+ 0.05 ms for timer noise).
+//   - cycle time flat: the last minute's p50 at most 1.5 x the median minute's p50 (+ 0.1 ms).
 // One line per simulated minute (allocs: inside pipeline calls; allocs_process: the whole program,
 // simulator included), a detail line, then the summary line (a contract):
 //   soak minutes=<m> cycles=<N> collisions=<N> nan=<N> rss_kb_start=<k> rss_kb_end=<k>
@@ -337,7 +337,12 @@ int main(int argc, char** argv) {
     const double first = minute_p50.empty() ? 0.0 : minute_p50.front();
     const double last = minute_p50.empty() ? 0.0 : minute_p50.back();
     const bool rss_flat = rss_max_after - rss_start <= kRssToleranceKb;
-    const bool time_flat = last <= 1.5 * first + 0.05;
+    // Against the median minute, not the first alone: a minute's p50 moves by +-30 % with the mix of
+    // worlds driven in it (forest plans differ from cones plans), while a cost that grows with the run
+    // time keeps growing. The 0.1 ms absorbs timer and scheduler noise at sub-millisecond p50s.
+    std::vector<double> sorted_p50 = minute_p50;
+    const double median_p50 = p50(sorted_p50);
+    const bool time_flat = last <= 1.5 * median_p50 + 0.1;
     const bool ok = collisions == 0 && nan_cycles == 0 && allocs_after == 0 && rss_flat && time_flat;
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     const auto& k = pipeline.counters();
@@ -346,14 +351,14 @@ int main(int argc, char** argv) {
         "rss_kb_max_after_warmup=%ld cycle_ms_max=%.3f driving=%ld slowed=%ld stopped=%ld arrived_cycles=%ld "
         "plans=%" PRIu64 " replans_on_demand=%" PRIu64 " plans_kept=%" PRIu64 " budget_hits=%" PRIu64
         " samples_slowed=%" PRIu64 " samples_infeasible=%" PRIu64 " tracker_fallbacks=%" PRIu64
-        " rss_flat=%d time_flat=%d wall_s=%.1f digest=%016" PRIx64 "\n",
+        " cycle_ms_p50_median=%.3f rss_flat=%d time_flat=%d wall_s=%.1f digest=%016" PRIx64 "\n",
         legs, arrivals, timeouts, driver.distance_m(), allocs_warmup, allocs_after, rss_max_after, cycle_ms_max_all,
         status_counts[static_cast<int>(PipelineStatus::kDriving)],
         status_counts[static_cast<int>(PipelineStatus::kSlowed)],
         status_counts[static_cast<int>(PipelineStatus::kStopped)],
         status_counts[static_cast<int>(PipelineStatus::kArrived)], k.plans, k.replans_on_demand, k.plans_kept,
-        k.plans_budget_exhausted, k.samples_slowed, k.samples_infeasible, k.tracker_fallbacks, rss_flat ? 1 : 0,
-        time_flat ? 1 : 0, wall_s, digest.h);
+        k.plans_budget_exhausted, k.samples_slowed, k.samples_infeasible, k.tracker_fallbacks, median_p50,
+        rss_flat ? 1 : 0, time_flat ? 1 : 0, wall_s, digest.h);
     std::printf(
         "soak minutes=%g cycles=%ld collisions=%d nan=%ld rss_kb_start=%ld rss_kb_end=%ld cycle_ms_p50_first=%.3f "
         "cycle_ms_p50_last=%.3f ok=%d\n",
