@@ -15,7 +15,7 @@
 //   - resident memory (/proc/self/statm) flat after the warm-up (within kRssToleranceKb: the
 //     pipeline allocates its worst-case buffers up front and touches some of their pages only
 //     later, e.g. A* nodes in a direction not searched before, so RSS creeps up by a few hundred kB
-//     and saturates; a leak grows without bound);
+//     and saturates; a leak grows without bound), and virtual size flat (kVmToleranceKb);
 //   - cycle time flat: the last minute's p50 at most 1.5 x the median minute's p50 (+ 0.1 ms).
 // One line per simulated minute (allocs: inside pipeline calls; allocs_process: the whole program,
 // simulator included), a detail line, then the summary line (a contract):
@@ -52,7 +52,9 @@ using Driver = offroad::examples::ClosedLoopDriver<WarthogVlp32cPipeline>;
 
 /// Resident memory may move by a few pages (stack, libc); a leak of one buffer per cycle would
 /// grow it by megabytes within minutes.
-constexpr long kRssToleranceKb = 1024;
+constexpr long kRssToleranceKb = 2048;
+/// Virtual size (mapped memory) after warm-up: a leak maps new memory; first touches do not.
+constexpr long kVmToleranceKb = 1024;
 
 struct Args {
   double minutes = 10.0;
@@ -205,7 +207,7 @@ int main(int argc, char** argv) {
     long allocs_warmup = 0, allocs_after = 0;
     long status_counts[6] = {0, 0, 0, 0, 0, 0};
     double cycle_ms_max_all = 0.0;
-    long rss_start = 0, rss_end = 0, rss_max_after = 0;
+    long rss_start = 0, rss_end = 0, rss_max_after = 0, vm_start = 0, vm_max_after = 0;
     Digest digest;
 
     std::size_t world = 0;
@@ -296,7 +298,9 @@ int main(int argc, char** argv) {
 
       if (!warm && t >= warmup_s - 1e-9) {
         warm = true;
-        rss_start = memory().rss_kb;
+        const Memory m = memory();
+        rss_start = m.rss_kb;
+        vm_start = m.vm_kb;
       }
       // ---- one line per simulated minute (and the last, partial one) ----
       if (t >= next_report_s - 1e-9 || t >= end_s - 1e-9) {
@@ -306,6 +310,7 @@ int main(int argc, char** argv) {
         const long all_allocs = offroad::test::allocations() - process_allocs_seen;
         process_allocs_seen = offroad::test::allocations();
         if (warm) rss_max_after = std::max(rss_max_after, rss);
+        if (warm) vm_max_after = std::max(vm_max_after, mem.vm_kb);
         rss_end = rss;
         const long minute_collisions = driver.collisions() - collisions_before;
         collisions_before = driver.collisions();
@@ -336,7 +341,7 @@ int main(int argc, char** argv) {
     const int collisions = driver.collisions();
     const double first = minute_p50.empty() ? 0.0 : minute_p50.front();
     const double last = minute_p50.empty() ? 0.0 : minute_p50.back();
-    const bool rss_flat = rss_max_after - rss_start <= kRssToleranceKb;
+    const bool rss_flat = rss_max_after - rss_start <= kRssToleranceKb && vm_max_after - vm_start <= kVmToleranceKb;
     // Against the median minute, not the first alone: a minute's p50 moves by +-30 % with the mix of
     // worlds driven in it (forest plans differ from cones plans), while a cost that grows with the run
     // time keeps growing. The 0.1 ms absorbs timer and scheduler noise at sub-millisecond p50s.
