@@ -73,10 +73,10 @@ TEST(PipelineLoopDeterminism, SameInputsGiveBitIdenticalRuns) {
   const offroad::sim::Scenario second = offroad::sim::make_scenario("forest", sp);
   const double leg_s = 30.0, azimuth_step_deg = 0.2;  // both legs to their goals (~40 s)
 #else
-  // Debug / sanitizer builds: cones twice, the first 2 s of each leg, a coarse lidar (the full
-  // drive takes many minutes there).
+  // Debug / sanitizer builds: cones twice, the first second of each leg, a coarse lidar (the full
+  // drive takes many minutes there; this takes about a minute of CPU under ASan).
   const offroad::sim::Scenario& second = cones;
-  const double leg_s = 2.0, azimuth_step_deg = 2.0;
+  const double leg_s = 1.0, azimuth_step_deg = 2.0;
 #endif
   const Record a = drive(cones, second, seed, seed, leg_s, azimuth_step_deg);
   const Record b = drive(cones, second, seed, seed, leg_s, azimuth_step_deg);
@@ -96,12 +96,13 @@ TEST(PipelineLoopDeterminism, SameInputsGiveBitIdenticalRuns) {
   EXPECT_GT(known, 1000);
 #ifdef NDEBUG
   EXPECT_GT(a.commands.size(), 3u * 900u);  // two legs, about 40 s
-#endif
-  // One different vehicle noise seed: different commands, trajectory and map (the comparison can fail).
+  // One different vehicle noise seed: different commands, trajectory and map (the comparison can
+  // fail). Release only, to keep the sanitizer run short.
   const Record c = drive(cones, second, seed, seed + 1, leg_s, azimuth_step_deg);
   EXPECT_FALSE(same_bits(a.commands, c.commands));
   EXPECT_FALSE(same_bits(a.trajectory, c.trajectory));
   EXPECT_FALSE(same_bits(a.cost_map, c.cost_map));
+#endif
 }
 
 }  // namespace
