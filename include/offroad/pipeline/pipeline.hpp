@@ -212,9 +212,24 @@ inline double pipeline_advance(double next, double now, double period) {
 /// thread) or by ThreadedPipeline's mapping thread; the owner decides when to plan.
 class PipelinePlanner {
  public:
-  explicit PipelinePlanner(const PipelineParams& params) : params_(params), astar_(params_.astar) {
-    first_path_.reserve(4096);
-    previous_path_.reserve(4096);
+  /// `costs`: the mapper's cost view, whose size bounds the paths (see longest_path()).
+  PipelinePlanner(const PipelineParams& params, const CostView& costs) : params_(params), astar_(params_.astar) {
+    const std::size_t longest = longest_path(params_, costs);
+    result_.cells.reserve(longest);
+    result_.points.reserve(longest);
+    if (params_.astar.shortcut) result_.shortcut.reserve(longest);
+    first_path_.reserve(longest);
+    previous_path_.reserve(longest);
+  }
+
+  /// An A* path is a chain of expanded cells plus its two ends, so max_expansions + 2 bounds its
+  /// length (the map's cell count does without a budget). Reserving that much at construction
+  /// means no later, longer path allocates: with a fixed 4096 the soak saw 4-5 kB growths minutes
+  /// into a run, and the swap with previous_path_ passed the smaller capacity around.
+  static std::size_t longest_path(const PipelineParams& params, const CostView& costs) {
+    const GridGeometry& g = costs.geometry();
+    const std::size_t map_cells = static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height);
+    return params.astar.max_expansions > 0 ? std::min(params.astar.max_expansions + 2, map_cells) : map_cells;
   }
 
   const AStarGrid& astar() const { return astar_; }
@@ -512,7 +527,7 @@ class Pipeline {
   explicit Pipeline(const PipelineParams& params = PipelineParams(), Mapper mapper = Mapper())
       : params_(checked(params)),
         mapper_(std::move(mapper)),
-        planner_(params_),
+        planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion) {}
 
@@ -521,7 +536,7 @@ class Pipeline {
   Pipeline(const PipelineParams& params, std::in_place_t, MapperArgs&&... mapper_args)
       : params_(checked(params)),
         mapper_(std::forward<MapperArgs>(mapper_args)...),
-        planner_(params_),
+        planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion) {}
 

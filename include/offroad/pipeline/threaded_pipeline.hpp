@@ -116,11 +116,11 @@ class ThreadedPipeline {
   explicit ThreadedPipeline(const PipelineParams& params = PipelineParams(), Mapper mapper = Mapper())
       : params_(checked(params)),
         mapper_(std::move(mapper)),
-        planner_(params_),
+        planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion),
         scans_(&ThreadedPipeline::scan_slot),
-        snapshots_([this] { return empty_snapshot(mapper_); }) {
+        snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
     start();
   }
 
@@ -129,11 +129,11 @@ class ThreadedPipeline {
   ThreadedPipeline(const PipelineParams& params, std::in_place_t, MapperArgs&&... mapper_args)
       : params_(checked(params)),
         mapper_(std::forward<MapperArgs>(mapper_args)...),
-        planner_(params_),
+        planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion),
         scans_(&ThreadedPipeline::scan_slot),
-        snapshots_([this] { return empty_snapshot(mapper_); }) {
+        snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
     start();
   }
 
@@ -317,14 +317,15 @@ class ThreadedPipeline {
     s.points.reserve(kReservedScanPoints);
     return s;
   }
-  static PipelineSnapshot empty_snapshot(const Mapper& mapper) {
+  static PipelineSnapshot empty_snapshot(const PipelineParams& params, const Mapper& mapper) {
     PipelineSnapshot s;
     const CostView c = mapper.cost_view();
     s.geometry = c.geometry();
     s.costs.resize(c.height(), c.width());
     s.costs.setZero();
-    for (auto* v : {&s.path.points, &s.path.shortcut, &s.first_path}) v->reserve(4096);
-    s.path.cells.reserve(4096);
+    const std::size_t longest = detail::PipelinePlanner::longest_path(params, c);  // as the planner's buffers
+    for (auto* v : {&s.path.points, &s.path.shortcut, &s.first_path}) v->reserve(longest);
+    s.path.cells.reserve(longest);
     return s;
   }
 
