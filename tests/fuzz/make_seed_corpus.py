@@ -95,9 +95,26 @@ def esri():
     }
 
 
+def movingai():
+    scen_line = "0\tmaps/dao/tiny.map\t4\t3\t0\t0\t3\t2\t3.82842712\n"
+    return {
+        "map_4x3.map": b"type octile\nheight 3\nwidth 4\nmap\n..@.\nG.T.\nS..W\n",
+        "map_crlf_width_first.map": b"type octile\r\nwidth 2\r\nheight 2\r\nmap\r\n.@\r\nO.\r\n\r\n",
+        "map_1x1_no_newline.map": b"type octile\nheight 1\nwidth 1\nmap\n.",
+        "bad_map_short_row.map": b"type octile\nheight 2\nwidth 3\nmap\n...\n..\n",
+        "bad_map_char.map": b"type octile\nheight 1\nwidth 2\nmap\n.x\n",
+        "bad_map_huge_header.map": b"type octile\nheight 32768\nwidth 32768\nmap\n..\n",
+        "scen_two.scen": ("version 1\n" + scen_line + "\n" + scen_line.replace("\t0\t0\t", "\t1\t2\t")).encode(),
+        "scen_spaces_v10.scen": b"version 1.0\r\n3 den.map 10 10 9 9 0 0 12.7279\r\n",
+        "bad_scen_goal_outside.scen": b"version 1\n0\tm.map\t4\t3\t0\t0\t4\t2\t1\n",
+        "bad_scen_columns.scen": b"version 1\n0\tm.map\t4\t3\t0\t0\t3\n",
+        "bad_scen_length.scen": b"version 1\n0\tm.map\t4\t3\t0\t0\t3\t2\tnan\n",
+    }
+
+
 def main():
     for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
-                          ("esri_ascii_reader", esri())):
+                          ("esri_ascii_reader", esri()), ("movingai", movingai())):
         folder = os.path.join(HERE, "corpus", target)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):

@@ -13,6 +13,7 @@
 /// `bucket map width height start_x start_y goal_x goal_y optimal_length`. The map column may be a
 /// path (the older hog2 exports write `maps/dao/den520d.map`). Blank lines are skipped.
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdlib>
@@ -196,7 +197,9 @@ inline MovingAiMap parse_movingai_map(std::string_view text, const std::string& 
   if (!lines.next(line) || detail::movingai_trim(line) != "map") {
     throw ParseError(name, lines.number(), "expected 'map'");
   }
-  map.cells.reserve(static_cast<std::size_t>(map.width) * static_cast<std::size_t>(map.height));
+  // Reserve no more than the text can hold: a header claiming 32768 x 32768 over a few bytes of
+  // rows must fail on the rows, not allocate 1 GiB first.
+  map.cells.reserve(std::min(static_cast<std::size_t>(map.width) * static_cast<std::size_t>(map.height), text.size()));
   for (int y = 0; y < map.height; ++y) {
     if (!lines.next(line)) {
       throw ParseError(name, lines.number() + 1,
