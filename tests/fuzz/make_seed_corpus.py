@@ -112,9 +112,41 @@ def movingai():
     }
 
 
+def astar_grid(w, h, cells, start, goal, res=0, origin=(0, 0), options=0, weights=0, limits=0, world=None):
+    """Bytes in the order fuzz_astar_grid.cpp reads them; cells is a string of cost-table indices
+    ('0' free, '4' cost 1, '9' cost 100, 'c' +inf, 'e' NaN, ...), row y = 0 first."""
+    out = bytes([w - 1, h - 1, res, origin[0] + 3, origin[1] + 3, options, weights, limits])
+    out += bytes(int(c, 16) for c in cells) + b"\x0f"  # compare with the other and a fresh planner
+    if world is not None:
+        out += b"\x01"
+        for v in world:
+            out += b"\x10" + struct.pack("<d", v)  # mode 16..19: raw double bits
+        return out
+    return out + bytes([0, start[0] + 2, start[1] + 2, goal[0] + 3, goal[1] + 3, 0])
+
+
+def astar():
+    wall = "0000000" "000c000" "000c000" "000c000" "0000000"
+    return {
+        "open_8x8_octile.bin": astar_grid(8, 8, "0" * 64, (0, 0), (7, 7), options=1),
+        "wall_no_corner_cut.bin": astar_grid(7, 5, wall, (1, 2), (5, 2)),
+        "wall_corner_cut_zero_h.bin": astar_grid(7, 5, wall, (1, 2), (5, 2), options=2 | 4, res=1),
+        "graded_costs_floor.bin": astar_grid(5, 4, "0456789a" "0405" "b9876540", (0, 0), (4, 3), weights=0x26),
+        "lethal_start_escape.bin": astar_grid(4, 4, "cc00" "cc00" "0000" "0000", (0, 0), (3, 3), weights=0x80),
+        "lethal_goal_closest.bin": astar_grid(5, 5, "0" * 12 + "c" + "0" * 12, (0, 0), (2, 2), options=16),
+        "sealed_goal_probe.bin": astar_grid(6, 6, "000000" "0cccc0" "0c00c0" "0c00c0" "0cccc0" "000000",
+                                            (0, 0), (2, 2), limits=0x40, options=8),
+        "budget.bin": astar_grid(9, 9, "0" * 81, (0, 0), (8, 8), limits=3 | (5 << 2)),
+        "outside_start_goal.bin": astar_grid(3, 3, "0e0" "000" "0c0", (-2, 1), (9, -3)),
+        "world_nan_goal.bin": astar_grid(3, 3, "0" * 9, None, None, world=(0.5, 0.5, float("nan"), 1.0)),
+        "world_far_goal.bin": astar_grid(4, 3, "0" * 12, None, None, origin=(-1, 2), world=(0.1, 2.5, 1e9, -1e300)),
+    }
+
+
 def main():
     for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
-                          ("esri_ascii_reader", esri()), ("movingai", movingai())):
+                          ("esri_ascii_reader", esri()), ("movingai", movingai()),
+                          ("astar_grid", astar())):
         folder = os.path.join(HERE, "corpus", target)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):
