@@ -63,7 +63,7 @@ struct Problem {
 };
 
 /// Plain O(V²) Dijkstra from (sx, sy): dist per cell (+inf unreachable).
-std::vector<double> dijkstra(const Problem& p, int sx, int sy) {
+OFFROAD_FUZZ_REFERENCE std::vector<double> dijkstra(const Problem& p, int sx, int sy) {
   const std::size_t n = static_cast<std::size_t>(p.w) * static_cast<std::size_t>(p.h);
   std::vector<double> dist(n, kInf);
   std::vector<char> done(n, 0);
@@ -86,7 +86,7 @@ std::vector<double> dijkstra(const Problem& p, int sx, int sy) {
   return dist;
 }
 
-bool close(double a, double b) { return std::abs(a - b) <= 1e-5 * std::max(std::abs(a), std::abs(b)) + 1e-9; }
+OFFROAD_FUZZ_REFERENCE bool close(double a, double b) { return std::abs(a - b) <= 1e-5 * std::max(std::abs(a), std::abs(b)) + 1e-9; }
 
 float cell_cost(std::uint8_t b) {
   const float table[16] = {0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 2.0f, 0.5f, 3.25f,
@@ -95,13 +95,13 @@ float cell_cost(std::uint8_t b) {
   return table[b & 15u];
 }
 
-std::int64_t d2(const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
+OFFROAD_FUZZ_REFERENCE std::int64_t d2(const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
   const std::int64_t dx = a.x() - b.x();
   const std::int64_t dy = a.y() - b.y();
   return dx * dx + dy * dy;
 }
 
-bool same_result(const offroad::AStarResult& a, const offroad::AStarResult& b) {
+OFFROAD_FUZZ_REFERENCE bool same_result(const offroad::AStarResult& a, const offroad::AStarResult& b) {
   if (a.status != b.status || a.cells.size() != b.cells.size() || a.start_escaped != b.start_escaped ||
       a.goal_projected != b.goal_projected || !(a.cost == b.cost) || a.expansions != b.expansions) {
     return false;
@@ -112,7 +112,7 @@ bool same_result(const offroad::AStarResult& a, const offroad::AStarResult& b) {
   return a.shortcut.size() == b.shortcut.size();
 }
 
-void check(const Problem& p, const Eigen::Vector2i& start, const Eigen::Vector2i& goal,
+OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start, const Eigen::Vector2i& goal,
            const offroad::AStarResult& r) {
   using offroad::AStarStatus;
   if (!p.inside(start.x(), start.y())) {

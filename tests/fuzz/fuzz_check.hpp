@@ -25,6 +25,11 @@
     }                                                                                                               \
   } while (0)
 
+/// Marks a target's own reference code (brute-force oracles, invariant checks): no coverage
+/// instrumentation there, so that libFuzzer neither spends time tracing its comparisons nor
+/// counts their branches as progress. Only the library's code should steer the search.
+#define OFFROAD_FUZZ_REFERENCE __attribute__((no_sanitize("coverage")))
+
 namespace offroad_fuzz {
 
 /// Same bits (NaN payloads and the sign of zero included).

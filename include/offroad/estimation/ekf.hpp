@@ -50,7 +50,7 @@ enum class MeasurementStatus : std::uint8_t {
   kAccepted = 0,
   kRejectedGate,            ///< Mahalanobis distance² (NIS) above the chi-square gate: an outlier
   kRejectedNonFinite,       ///< NaN/Inf in the value, its covariance, its timestamp or h(x)
-  kRejectedNumerical,       ///< innovation covariance S not positive definite (bad R)
+  kRejectedNumerical,       ///< R not a covariance (not PSD), S not positive definite, or the update overflowed
   kRejectedTooOld,          ///< PlanarFusion: older than the oldest state in the replay history
   kRejectedFuture,          ///< PlanarFusion: too far ahead of the newest state (a wild timestamp)
   kRejectedNotInitialized,  ///< PlanarFusion: arrived before reset()
@@ -91,7 +91,7 @@ struct UpdateResult {
 /// Operation counts of one EKF (or of a PlanarFusion, which keeps its own per-sensor counts).
 struct EkfCounters {
   std::uint64_t predictions = 0;
-  /// predict() calls not integrated: dt <= 0, non-finite dt, or a non-finite f(x).
+  /// predict() calls not integrated: dt <= 0, non-finite dt, or a non-finite f(x) or covariance.
   std::uint64_t predictions_skipped = 0;
   /// update() outcomes, indexed by MeasurementStatus.
   std::array<std::uint64_t, kMeasurementStatusCount> updates{};
@@ -206,8 +206,8 @@ class EKF {
   }
 
   /// Propagates the estimate by dt seconds with control u. Returns false, and changes nothing,
-  /// when dt <= 0 or is not finite (time never runs backwards through the model) or when f(x) is
-  /// not finite.
+  /// when dt <= 0 or is not finite (time never runs backwards through the model) or when f(x) or
+  /// the propagated covariance is not finite.
   bool predict(Scalar dt, const Control& u) {
     if (!(dt > Scalar(0)) || !std::isfinite(dt)) {
       ++counters_.predictions_skipped;
@@ -223,12 +223,19 @@ class EKF {
       return false;
     }
     detail::wrap_components<kStateAngleMask>(x_next);
-    x_ = x_next;
     Covariance FP;
     FP.noalias() = F * P_;
-    P_ = Q;
-    P_.noalias() += FP * F.transpose();
-    condition_covariance();
+    Covariance P_next = Q;
+    P_next.noalias() += FP * F.transpose();
+    condition_covariance(P_next);
+    // A finite F P Fᵀ can still overflow (a huge speed times a long dt): never commit an
+    // infinite or NaN covariance.
+    if (!P_next.allFinite()) {
+      ++counters_.predictions_skipped;
+      return false;
+    }
+    x_ = x_next;
+    P_ = P_next;
     ++counters_.predictions;
     return true;
   }
@@ -255,9 +262,17 @@ class EKF {
     MeasurementVector<M> y = residual(measurement, z);
     if (!y.allFinite() || !H.allFinite()) return count(result, MeasurementStatus::kRejectedNonFinite);
 
+    // R must be a covariance: its symmetric part positive semi-definite. A negative variance can
+    // still leave S positive definite, and the Joseph form would then make P indefinite.
+    const MeasurementCovariance<M> R_sym = Scalar(0.5) * (R + R.transpose());
+    const Eigen::LDLT<MeasurementCovariance<M>> r_ldlt(R_sym);
+    if (r_ldlt.info() != Eigen::Success || !r_ldlt.isPositive()) {
+      return count(result, MeasurementStatus::kRejectedNumerical);
+    }
+
     Eigen::Matrix<Scalar, kStateSize, M> PHt;
     PHt.noalias() = P_ * H.transpose();
-    MeasurementCovariance<M> S = R;
+    MeasurementCovariance<M> S = R_sym;
     S.noalias() += H * PHt;
     const Eigen::LLT<MeasurementCovariance<M>> llt(S);
     if (llt.info() != Eigen::Success) return count(result, MeasurementStatus::kRejectedNumerical);
@@ -269,8 +284,9 @@ class EKF {
 
     // K = P Hᵀ S⁻¹, solved as Kᵀ = S⁻¹ (H P) since S and P are symmetric.
     const Eigen::Matrix<Scalar, kStateSize, M> K = llt.solve(PHt.transpose()).transpose();
-    x_.noalias() += K * y;
-    detail::wrap_components<kStateAngleMask>(x_);
+    State x_next = x_;
+    x_next.noalias() += K * y;
+    detail::wrap_components<kStateAngleMask>(x_next);
 
     // Joseph form: P = (I - K H) P (I - K H)ᵀ + K R Kᵀ, a congruence of P plus a PSD term, so it
     // stays positive semi-definite for any K (unlike P - K H P). Both products are evaluated
@@ -280,11 +296,15 @@ class EKF {
     A.noalias() -= K * PHt.transpose();
     Eigen::Matrix<Scalar, kStateSize, M> AHt;
     AHt.noalias() = A * H.transpose();
-    const Eigen::Matrix<Scalar, kStateSize, M> KR = K * R;
-    P_ = A;
-    P_.noalias() -= AHt * K.transpose();
-    P_.noalias() += KR * K.transpose();
-    condition_covariance();
+    const Eigen::Matrix<Scalar, kStateSize, M> KR = K * R_sym;
+    Covariance P_next = A;
+    P_next.noalias() -= AHt * K.transpose();
+    P_next.noalias() += KR * K.transpose();
+    condition_covariance(P_next);
+    // Huge but finite inputs can overflow the gain products: such an update is not committed.
+    if (!x_next.allFinite() || !P_next.allFinite()) return count(result, MeasurementStatus::kRejectedNumerical);
+    x_ = x_next;
+    P_ = P_next;
     return count(result, MeasurementStatus::kAccepted);
   }
 
@@ -366,12 +386,14 @@ class EKF {
     return result;
   }
 
-  void condition_covariance() {
+  void condition_covariance() { condition_covariance(P_); }
+
+  void condition_covariance(Covariance& P) const {
     // Averaging with the transpose makes P exactly symmetric (0.5 (a + b) == 0.5 (b + a)).
-    const Covariance symmetric = Scalar(0.5) * (P_ + P_.transpose());
-    P_ = symmetric;
+    const Covariance symmetric = Scalar(0.5) * (P + P.transpose());
+    P = symmetric;
     const Scalar floor = static_cast<Scalar>(params_.min_variance);
-    for (int i = 0; i < kStateSize; ++i) P_(i, i) = std::max(P_(i, i), floor);
+    for (int i = 0; i < kStateSize; ++i) P(i, i) = std::max(P(i, i), floor);
   }
 
   Model model_;
