@@ -195,7 +195,7 @@ struct ArcCandidate {
 enum class ArcSamplerStatus : std::uint8_t {
   kOk,           ///< best is the lowest-cost non-lethal trajectory
   kAllLethal,    ///< every trajectory enters a lethal cell; best is the least-bad one (longest free prefix)
-  kNoTarget,     ///< the path had no finite point: nothing to follow
+  kNoTarget,     ///< no finite path point, or a target not finite or beyond 1e9 m: nothing to follow
   kInvalidPose,  ///< the pose is not finite
 };
 
@@ -548,7 +548,10 @@ class ArcSegmentSampler {
       reset_result(pose, ArcSamplerStatus::kInvalidPose);
       return result_;
     }
-    if (!std::isfinite(target.point.x()) || !std::isfinite(target.point.y()) || !std::isfinite(target.heading_rad)) {
+    // A target beyond 1e9 m (the pose's own limit) would overflow |end - target|² near 1e154 m,
+    // and 0 * inf = NaN totals would then break the ranking: it is no usable target.
+    if (!std::isfinite(target.heading_rad) || !(std::abs(target.point.x()) < kMaxTargetM) ||
+        !(std::abs(target.point.y()) < kMaxTargetM)) {
       reset_result(pose, ArcSamplerStatus::kNoTarget);
       return result_;
     }
@@ -570,10 +573,14 @@ class ArcSegmentSampler {
     const Eigen::Vector2i pc(floor_to_int(pu), floor_to_int(pv));
     const bool inside = pc.x() - window_half_ >= 0 && pc.y() - window_half_ >= 0 && pc.x() + window_half_ < g.width &&
                         pc.y() + window_half_ < g.height;
+    // The heading error is wrapped by an integer rounding of err / 2 pi: a finite but huge target
+    // heading (3e38 rad) would overflow it, so the reference heading is wrapped first.
+    PathTarget scored = target;
+    scored.heading_rad = wrap_angle(target.heading_rad);
     if (inside) {
-      score_all<false>(costs, start, target, pc);
+      score_all<false>(costs, start, scored, pc);
     } else {
-      score_all<true>(costs, start, target, pc);
+      score_all<true>(costs, start, scored, pc);
     }
     finish();
     return result_;
@@ -1234,6 +1241,7 @@ class ArcSegmentSampler {
   }
 
   static constexpr double kMaxCellOffset = 1e8;
+  static constexpr double kMaxTargetM = 1e9;
   // Trajectories scored on their own before the tree walk, to set the branch-and-bound bound.
   static constexpr std::size_t kMaxSeeds = 32;
 
