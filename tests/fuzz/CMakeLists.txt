@@ -27,3 +27,4 @@ offroad_add_fuzzer(astar_grid fuzz_astar_grid.cpp)
 # rescheduling them. Their inputs are structured already (fuzz_input.hpp), so edge coverage suffices.
 offroad_add_fuzzer(planar_fusion fuzz_planar_fusion.cpp -fno-sanitize-coverage=trace-cmp)
 offroad_add_fuzzer(arc_segment_sampler fuzz_arc_segment_sampler.cpp)
+offroad_add_fuzzer(terrain_mapper fuzz_terrain_mapper.cpp -fno-sanitize-coverage=trace-cmp)

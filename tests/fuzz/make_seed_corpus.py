@@ -143,10 +143,131 @@ def astar():
     }
 
 
+# Values in the encoding of fuzz_input.hpp: an "ordinary" value is mode byte 20 and an int16
+# fraction of the read's scale; specials are mode bytes 0..15 (0 NaN, 1 +inf, 2 -inf, 3 0, 5 1e6,
+# 9 1e30, ...); mode 16 is followed by raw bits.
+def val(v, scale):
+    q = max(-32768, min(32767, int(round(v / scale * 32768.0))))
+    return b"\x14" + struct.pack("<h", q)
+
+
+def special(k):
+    return bytes([k])
+
+
+def raw_f(v):
+    return b"\x10" + struct.pack("<f", v)
+
+
+def terrain_scan(points, t=(0.0, 0.0, 0.0), absolute=False, quaternion=None):
+    mode = (1 if absolute else 0) | (2 if quaternion else 0)
+    out = bytes([mode]) + b"".join(val(c, 1e3 if absolute else 3.0) if isinstance(c, float) else c for c in t)
+    if quaternion:
+        out += b"".join(val(c, 1.0) for c in quaternion)
+    out += bytes([len(points)])
+    for x, y, z in points:
+        out += b"".join(c if isinstance(c, bytes) else val(c, sc) for c, sc in ((x, 20.0), (y, 20.0), (z, 4.0)))
+    return out
+
+
+def terrain():
+    ground = [(0.3 * i - 3.0, 0.25 * (i % 7) - 1.0, -1.0) for i in range(30)]
+    rock = [(1.0, 1.0, -1.0), (1.05, 1.02, 0.2), (1.1, 1.1, -0.9)]
+    bad = [(special(0), 1.0, 0.0), (special(1), 0.0, 1.0), (0.0, 0.0, 0.0), (special(5), 1.0, 1.0),
+           (raw_f(1e-40), 2.0, -1.0), (2.0, special(9), 0.0), (1.5, -1.5, -1.0)]
+    return {
+        "flat_ground_one_scan.bin": bytes([0x00, 0x00]) + terrain_scan(ground),
+        "three_scans_ring3_obstacle.bin": bytes([0x40 | 0x10, 0x10]) + terrain_scan(ground + rock)
+        + terrain_scan(ground, t=(0.5, 0.0, 0.0)) + terrain_scan(rock, t=(0.5, 0.2, 0.0)),
+        "bad_points.bin": bytes([0x21, 0x05]) + terrain_scan(bad + ground[:5]),
+        "nan_pose_then_valid.bin": bytes([0x20, 0x00]) + terrain_scan(ground, t=(special(0), 0.0, 0.0))
+        + terrain_scan(ground),
+        "jump_larger_than_map.bin": bytes([0x22, 0x01]) + terrain_scan(ground)
+        + terrain_scan(ground, t=(special(5), 0.0, 0.0), absolute=True) + terrain_scan(rock),
+        "rotated_pose_small_radius.bin": bytes([0x0e, 0x12]) + terrain_scan(ground + rock, quaternion=(0.9, 0.1, 0.3, 0.2)),
+        "huge_limit_far_points.bin": bytes([0x03, 0x0f]) + terrain_scan([(special(9), 1.0, 1.0), (500.0, 2.0, 1.0)] + rock),
+    }
+
+
+def fusion_step(op, t, a, b, r_mode=1, r_values=None, query=None):
+    out = bytes([op]) + t + a + b + bytes([r_mode])
+    if r_mode >= 200:
+        out += b"".join(r_values)
+    if op & 0x20:
+        out += query
+    return out
+
+
+def fusion(setup=0x00, history=6, noise=0, steps=()):
+    # setup: gates (odometry, gps, heading, yaw rate) 2 bits each: 0 inf, 1 13.82, 2 1, 3 1e-6.
+    out = bytes([setup, history - 2, 0, 2, 2, noise])
+    if not noise & 16:
+        out += val(10.0, 100.0) + b"".join(val(v, 50.0) for v in (1.0, 2.0, 0.3, 1.0, 0.0)) + bytes([0, 0, 0, 0, 0])
+    return out + b"".join(steps)
+
+
+def planar_fusion():
+    dt = val(0.1, 0.5)
+    drive = [fusion_step(0, dt, val(1.0, 4.0), val(0.1, 4.0)) for _ in range(4)]
+    drive += [fusion_step(1, dt, val(0.1, 4.0), val(0.0, 4.0)), fusion_step(3, dt, val(1.4, 200.0), val(2.1, 200.0)),
+              fusion_step(2, dt, val(0.35, 4.0), val(0.0, 4.0)), fusion_step(4 | 0x20, dt, val(0.01, 4.0),
+                                                                               val(-0.02, 4.0), query=val(0.5, 2.0))]
+    late = drive[:3] + [fusion_step(0 | 0x40, val(-0.15, 0.5), val(0.9, 4.0), val(0.0, 4.0)),
+                        fusion_step(3 | 0x40, val(-0.45, 0.5), val(1.0, 200.0), val(2.0, 200.0)),
+                        fusion_step(0, special(0), val(1.0, 4.0), val(0.0, 4.0)),
+                        fusion_step(0 | 0x80, val(900.0, 1e3), val(1.0, 4.0), val(0.0, 4.0))]
+    outlier = drive[:4] + [fusion_step(3, dt, val(101.0, 200.0), val(2.0, 200.0)),
+                           fusion_step(3, dt, val(1.5, 200.0), val(-98.0, 200.0))]
+    weird_r = drive[:2] + [fusion_step(3, dt, val(1.0, 200.0), val(2.0, 200.0), r_mode=200,
+                                       r_values=(val(0.5, 1.0), val(0.9, 1.0), val(0.9, 1.0), val(0.5, 1.0))),
+                           fusion_step(2, dt, val(0.2, 4.0), val(0.0, 4.0), r_mode=3),
+                           fusion_step(0, special(3), special(5), val(0.0, 4.0))]
+    return {
+        "drive_all_sensors.bin": fusion(steps=drive),
+        "late_future_nan_times.bin": fusion(history=4, steps=late),
+        "gps_100m_outlier_gated.bin": fusion(setup=0x04 | 0x10, steps=outlier),
+        "no_reset.bin": fusion(noise=16, steps=drive[:3]),
+        "non_psd_and_tiny_r.bin": fusion(setup=0x55, noise=0x0f, steps=weird_r),
+    }
+
+
+def sampler_input(cells, w, h, pose, target=None, path=None, samples=(2, 2, 2), shape=0x30, weights=0x00, misc=0x01,
+                  res=0, origin=(0, 0)):
+    out = bytes([samples[0] - 1, samples[1] - 1, samples[2] - 1, shape, weights, misc, w - 1, h - 1, res,
+                 origin[0] + 20, origin[1] + 20])
+    out += bytes(int(c, 16) for c in cells)
+    out += b"".join(p if isinstance(p, bytes) else val(p, sc) for p, sc in zip(pose, (8.0, 8.0, 4.0)))
+    if target is not None:
+        return out + b"\x01" + b"".join(val(c, sc) for c, sc in zip(target, (10.0, 10.0, 4.0)))
+    out += b"\x00" + bytes([len(path)])
+    return out + b"".join(val(c, 10.0) for q in path for c in q)
+
+
+def arc_segment_sampler():
+    # 0.5 m cells, origin (0, 0): a 12 x 12 map covers [0, 6) m.
+    open_map = "0" * 144
+    wall = "0" * 72 + "0000000bbbbb" + "0" * 60
+    lethal = "b" * 144
+    return {
+        "open_target_ahead.bin": sampler_input(open_map, 12, 12, (1.0, 3.0, 0.0), target=(5.0, 3.0, 0.0)),
+        "wall_graded_costs.bin": sampler_input(wall[:60] + "5678956789a5" + wall[72:], 12, 12, (1.0, 2.0, 0.3),
+                                               target=(5.5, 5.0, 1.0), weights=0x15),
+        "all_lethal_slow_down.bin": sampler_input(lethal, 12, 12, (3.0, 3.0, 1.0), target=(5.0, 5.0, 0.0),
+                                                  misc=0x12),
+        "path_three_points_bearing.bin": sampler_input(open_map, 12, 12, (1.0, 1.0, 0.5), path=((1.0, 1.0), (3.0, 2.0),
+                                                                                               (5.0, 5.0)),
+                                                       weights=0x40, misc=0x22),
+        "outside_map_free.bin": sampler_input("0" * 16, 4, 4, (1.0, 1.0, 2.0), target=(9.0, -3.0, 0.0), misc=0x07),
+        "nan_pose.bin": sampler_input(open_map, 12, 12, (special(0), 3.0, 0.0), target=(5.0, 3.0, 0.0)),
+        "nan_path.bin": sampler_input(open_map, 12, 12, (1.0, 3.0, 0.0), path=()) + special(0) + special(0),
+    }
+
+
 def main():
     for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
                           ("esri_ascii_reader", esri()), ("movingai", movingai()),
-                          ("astar_grid", astar())):
+                          ("astar_grid", astar()), ("terrain_mapper", terrain()), ("planar_fusion", planar_fusion()),
+                          ("arc_segment_sampler", arc_segment_sampler())):
         folder = os.path.join(HERE, "corpus", target)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):
