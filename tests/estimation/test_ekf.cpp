@@ -264,6 +264,44 @@ TEST(EkfBadData, NonFiniteAndNonPositiveDefiniteMeasurementsAreRejected) {
   EXPECT_EQ(ekf.counters().rejected(), 3u);
 }
 
+// Found by fuzz_planar_fusion: a negative variance with a large prior still gives a positive
+// definite S, and the Joseph form then made P indefinite.
+TEST(EkfBadData, MeasurementCovarianceThatIsNotPsdIsRejectedEvenWhenSIsPositive) {
+  EKF<LinearCvModel<double>> ekf;
+  ekf.reset(Eigen::Vector4d::Zero(), Eigen::Matrix4d::Identity());
+  const Eigen::Vector4d x = ekf.state();
+  const Eigen::Matrix4d P = ekf.covariance();
+  Eigen::Matrix2d R = Eigen::Matrix2d::Identity();
+  R(0, 0) = -0.5;  // S = 1 - 0.5 > 0
+  EXPECT_EQ(ekf.update(PositionMeasurement<double>(), Eigen::Vector2d(1, 1), R).status,
+            MeasurementStatus::kRejectedNumerical);
+  R << 1.0, 2.0, 2.0, 1.0;  // both variances positive, correlation 2: not a covariance
+  EXPECT_EQ(ekf.update(PositionMeasurement<double>(), Eigen::Vector2d(1, 1), R).status,
+            MeasurementStatus::kRejectedNumerical);
+  EXPECT_TRUE(ekf.state() == x);
+  EXPECT_TRUE(ekf.covariance() == P);
+  // A singular but PSD R (an exact measurement of px - py direction) is still fused.
+  R << 1.0, 1.0, 1.0, 1.0;
+  EXPECT_EQ(ekf.update(PositionMeasurement<double>(), Eigen::Vector2d(1, 1), R).status, MeasurementStatus::kAccepted);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(ekf.covariance());
+  EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-12);  // PSD up to rounding
+}
+
+// Found by fuzz_planar_fusion: a huge speed times a long dt overflowed F P Fᵀ to inf while x and F
+// stayed finite; the prediction is now skipped and counted.
+TEST(EkfTime, PredictionWhoseCovarianceOverflowsIsSkipped) {
+  EKF<LinearCvModel<double>> ekf;
+  ekf.reset(Eigen::Vector4d(0, 0, 1.0, 0), 1e300 * Eigen::Matrix4d::Identity());
+  const Eigen::Vector4d x = ekf.state();
+  const Eigen::Matrix4d P = ekf.covariance();
+  EXPECT_FALSE(ekf.predict(1e10, Eigen::Vector2d::Zero()));
+  EXPECT_EQ(ekf.counters().predictions_skipped, 1u);
+  EXPECT_TRUE(ekf.state() == x);
+  EXPECT_TRUE(ekf.covariance() == P);
+  EXPECT_TRUE(ekf.predict(0.1, Eigen::Vector2d::Zero()));
+  EXPECT_TRUE(ekf.covariance().allFinite());
+}
+
 // One angle state θ with a constant rate: x = (θ, θ̇).
 struct AngleModel {
   using Scalar = double;

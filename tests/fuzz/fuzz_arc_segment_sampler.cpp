@@ -1,9 +1,9 @@
 /// \file
-/// libFuzzer target: offroad::ArcSegmentSampler with small random sample sets (at most 54 trajectories) and weights on random
-/// cost maps of at most 16 x 16 cells (costs 0 to 1e30, +inf, NaN; outside the map lethal, free or
-/// costly), from random poses (NaN, 1e12 and off the map included) towards a random target point or
-/// pure-pursuit path (with NaN points). Checked against the sampler's own exact traversal
-/// (traverse_cells, which does not stop at lethal cells) and a score computed here:
+/// libFuzzer target: offroad::ArcSegmentSampler with small random sample sets (at most 54 trajectories) and weights on
+/// random cost maps of at most 16 x 16 cells (costs 0 to 1e30, +inf, NaN; outside the map lethal, free or costly), from
+/// random poses (NaN, 1e12 and off the map included) towards a random target point or pure-pursuit path (with NaN
+/// points). Checked against the sampler's own exact traversal (traverse_cells, which does not stop at lethal cells) and
+/// a score computed here:
 ///  - kInvalidPose / kNoTarget exactly for a non-finite or absurd pose / target, with kStop;
 ///  - otherwise kOk exactly when some trajectory enters no lethal cell; then best is such a
 ///    trajectory, its map cost is the sum of its cells, its terms are finite and >= 0 and add up
@@ -83,10 +83,12 @@ OFFROAD_FUZZ_REFERENCE Reference score(const offroad::ArcSegmentSampler& sampler
 }
 
 OFFROAD_FUZZ_REFERENCE void check_candidate_numbers(const offroad::ArcCandidate& c) {
-  if (std::getenv("OFFROAD_FUZZ_TRACE") != nullptr) std::fprintf(stderr, "candidate %d lethal %d map %g curvature %g distance %g heading %g total %g distance_m %g "
-               "heading_error %g free %g\n", c.index, static_cast<int>(c.lethal), c.cost.map, c.cost.curvature,
-               c.cost.distance, c.cost.heading, c.cost.total, c.cost.distance_m, c.cost.heading_error_rad,
-               c.free_length_m);
+  if (std::getenv("OFFROAD_FUZZ_TRACE") != nullptr)
+    std::fprintf(stderr,
+                 "candidate %d lethal %d map %g curvature %g distance %g heading %g total %g distance_m %g "
+                 "heading_error %g free %g\n",
+                 c.index, static_cast<int>(c.lethal), c.cost.map, c.cost.curvature, c.cost.distance, c.cost.heading,
+                 c.cost.total, c.cost.distance_m, c.cost.heading_error_rad, c.free_length_m);
   OFFROAD_FUZZ_CHECK(finite_non_negative(c.cost.map) && finite_non_negative(c.cost.curvature) &&
                          finite_non_negative(c.cost.distance) && finite_non_negative(c.cost.heading) &&
                          finite_non_negative(c.cost.distance_m) && std::isfinite(c.cost.heading_error_rad),
@@ -121,8 +123,9 @@ OFFROAD_FUZZ_REFERENCE void check(const offroad::ArcSegmentSampler& sampler, con
       best_total = std::min(best_total, ref[static_cast<std::size_t>(i)].total);
     }
   }
-  OFFROAD_FUZZ_CHECK(!r.candidates.empty() && r.candidates.size() <= static_cast<std::size_t>(sampler.params().keep_best),
-                     "candidate count");
+  OFFROAD_FUZZ_CHECK(
+      !r.candidates.empty() && r.candidates.size() <= static_cast<std::size_t>(sampler.params().keep_best),
+      "candidate count");
   OFFROAD_FUZZ_CHECK(r.best.index == r.candidates.front().index, "best is not the first candidate");
   for (const offroad::ArcCandidate& c : r.candidates) {
     OFFROAD_FUZZ_CHECK(c.index >= 0 && c.index < n, "candidate index out of range");
@@ -166,9 +169,22 @@ OFFROAD_FUZZ_REFERENCE void check(const offroad::ArcSegmentSampler& sampler, con
 }
 
 float cell_cost(std::uint8_t b) {
-  const float table[16] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 2.0f, 0.5f, 10.0f, 100.0f, 1e30f,
-                           offroad::kLethalCost, offroad::kLethalCost, offroad::kLethalCost,
-                           std::numeric_limits<float>::quiet_NaN(), 3.0f};
+  const float table[16] = {0.0f,
+                           0.0f,
+                           0.0f,
+                           0.0f,
+                           0.0f,
+                           1.0f,
+                           2.0f,
+                           0.5f,
+                           10.0f,
+                           100.0f,
+                           1e30f,
+                           offroad::kLethalCost,
+                           offroad::kLethalCost,
+                           offroad::kLethalCost,
+                           std::numeric_limits<float>::quiet_NaN(),
+                           3.0f};
   return table[b & 15u];
 }
 
@@ -250,8 +266,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Without a target from pure pursuit (no finite path point, or a non-finite pose) the status
     // is kInvalidPose for a non-finite pose and kNoTarget otherwise (an absurd but finite pose
     // included); with one, the explicit-target rules apply to the target it chose.
-    if (r.status == ArcSamplerStatus::kNoTarget ||
-        (r.status == ArcSamplerStatus::kInvalidPose && !pose_finite)) {
+    if (r.status == ArcSamplerStatus::kNoTarget || (r.status == ArcSamplerStatus::kInvalidPose && !pose_finite)) {
       bool any_finite_point = false;
       for (const Eigen::Vector2d& q : path) any_finite_point = any_finite_point || q.allFinite();
       if (r.status == ArcSamplerStatus::kNoTarget && pose_finite && pose_near && any_finite_point) {

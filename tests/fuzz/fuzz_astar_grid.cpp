@@ -86,12 +86,27 @@ OFFROAD_FUZZ_REFERENCE std::vector<double> dijkstra(const Problem& p, int sx, in
   return dist;
 }
 
-OFFROAD_FUZZ_REFERENCE bool close(double a, double b) { return std::abs(a - b) <= 1e-5 * std::max(std::abs(a), std::abs(b)) + 1e-9; }
+OFFROAD_FUZZ_REFERENCE bool close(double a, double b) {
+  return std::abs(a - b) <= 1e-5 * std::max(std::abs(a), std::abs(b)) + 1e-9;
+}
 
 float cell_cost(std::uint8_t b) {
-  const float table[16] = {0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 2.0f, 0.5f, 3.25f,
-                           10.0f, 100.0f, -1.0f, 1e7f, offroad::kLethalCost, offroad::kLethalCost,
-                           std::numeric_limits<float>::quiet_NaN(), -offroad::kLethalCost};
+  const float table[16] = {0.0f,
+                           0.0f,
+                           0.0f,
+                           0.0f,
+                           1.0f,
+                           2.0f,
+                           0.5f,
+                           3.25f,
+                           10.0f,
+                           100.0f,
+                           -1.0f,
+                           1e7f,
+                           offroad::kLethalCost,
+                           offroad::kLethalCost,
+                           std::numeric_limits<float>::quiet_NaN(),
+                           -offroad::kLethalCost};
   return table[b & 15u];
 }
 
@@ -113,7 +128,7 @@ OFFROAD_FUZZ_REFERENCE bool same_result(const offroad::AStarResult& a, const off
 }
 
 OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start, const Eigen::Vector2i& goal,
-           const offroad::AStarResult& r) {
+                                  const offroad::AStarResult& r) {
   using offroad::AStarStatus;
   if (!p.inside(start.x(), start.y())) {
     OFFROAD_FUZZ_CHECK(r.status == AStarStatus::InvalidStart, "a start outside the map is not InvalidStart");
@@ -133,7 +148,8 @@ OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start
       }
     }
     if (best < 0) {
-      OFFROAD_FUZZ_CHECK(r.status == AStarStatus::InvalidStart, "lethal start, no free cell in range, not InvalidStart");
+      OFFROAD_FUZZ_CHECK(r.status == AStarStatus::InvalidStart,
+                         "lethal start, no free cell in range, not InvalidStart");
       OFFROAD_FUZZ_CHECK(r.cells.empty(), "InvalidStart with a path");
       return;
     }
@@ -291,7 +307,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const Eigen::Vector2d start_xy{in.real(20.0), in.real(20.0)};
     const Eigen::Vector2d goal_xy{in.real(20.0), in.real(20.0)};
     const offroad::AStarResult r = planner.plan_world(view, start_xy, goal_xy);
-    compare_with(r, [&](offroad::AStarGrid& a, offroad::AStarResult& out) { a.plan_world(view, start_xy, goal_xy, out); });
+    compare_with(r,
+                 [&](offroad::AStarGrid& a, offroad::AStarResult& out) { a.plan_world(view, start_xy, goal_xy, out); });
     if (!std::isfinite(goal_xy.x()) || !std::isfinite(goal_xy.y())) {
       OFFROAD_FUZZ_CHECK(r.status == offroad::AStarStatus::InvalidGoal && r.cells.empty(), "NaN goal not InvalidGoal");
       return 0;
@@ -305,7 +322,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double c = std::floor(v / p.geometry.resolution_m) - static_cast<double>(origin);
       return static_cast<int>(std::clamp(c, -1e9, 1e9));
     };
-    const Eigen::Vector2i start{to_cell(start_xy.x(), p.geometry.origin_gx), to_cell(start_xy.y(), p.geometry.origin_gy)};
+    const Eigen::Vector2i start{to_cell(start_xy.x(), p.geometry.origin_gx),
+                                to_cell(start_xy.y(), p.geometry.origin_gy)};
     const Eigen::Vector2i goal{to_cell(goal_xy.x(), p.geometry.origin_gx), to_cell(goal_xy.y(), p.geometry.origin_gy)};
     check(p, start, goal, r);
     return 0;

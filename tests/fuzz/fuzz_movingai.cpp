@@ -73,9 +73,9 @@ void check_map(std::string_view text, const std::vector<std::string_view>& lines
     OFFROAD_FUZZ_CHECK(blank(lines[i]), "text after the last row was accepted");
   }
   for (const char c : map.cells) OFFROAD_FUZZ_CHECK(map_char(c), "unknown map character accepted");
-  OFFROAD_FUZZ_CHECK(!map.passable(-1, 0) && !map.passable(0, -1) && !map.passable(map.width, 0) &&
-                         !map.passable(0, map.height),
-                     "a cell outside the map is passable");
+  OFFROAD_FUZZ_CHECK(
+      !map.passable(-1, 0) && !map.passable(0, -1) && !map.passable(map.width, 0) && !map.passable(0, map.height),
+      "a cell outside the map is passable");
   if (w * h <= 4096) {
     const offroad::GridArray<float> grid = map.cost_grid();
     OFFROAD_FUZZ_CHECK(grid.rows() == map.height && grid.cols() == map.width, "cost grid size");

@@ -41,7 +41,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// (1e-9) at that scale. Once a stream has carried an absurd magnitude (see `plausible` below)
 /// only finiteness, symmetry and the diagonal floor are checked: replays then integrate steps
 /// whose rounding scale the target cannot see.
-OFFROAD_FUZZ_REFERENCE void check_covariance(const PlanarFusion::Covariance& P, double floor, double prior_scale, bool plausible) {
+OFFROAD_FUZZ_REFERENCE void check_covariance(const PlanarFusion::Covariance& P, double floor, double prior_scale,
+                                             bool plausible) {
   OFFROAD_FUZZ_CHECK(P.allFinite(), "covariance not finite");
   OFFROAD_FUZZ_CHECK(P == P.transpose(), "covariance not exactly symmetric");
   for (int i = 0; i < 5; ++i) OFFROAD_FUZZ_CHECK(P(i, i) >= floor, "covariance diagonal below the floor");
@@ -64,7 +65,9 @@ OFFROAD_FUZZ_REFERENCE void check_covariance(const PlanarFusion::Covariance& P, 
   OFFROAD_FUZZ_CHECK(llt.info() == Eigen::Success, "covariance not positive semi-definite");
 }
 
-OFFROAD_FUZZ_REFERENCE double oldest_time(const PlanarFusion& f) { return f.history_size() > 0 ? f.history_time(0) : f.time(); }
+OFFROAD_FUZZ_REFERENCE double oldest_time(const PlanarFusion& f) {
+  return f.history_size() > 0 ? f.history_time(0) : f.time();
+}
 
 struct Snapshot {
   PlanarFusion::State x;
@@ -117,8 +120,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fusion.reset(t0, x0, P0);
     if (std::abs(t0) > 1e5 || x0.cwiseAbs().maxCoeff() > 1e5) plausible = false;
     if (std::getenv("OFFROAD_FUZZ_TRACE") != nullptr) {
-      std::fprintf(stderr, "reset t0 %.17g x0 %g %g %g %g %g P0 %g %g %g %g %g\n", t0, x0[0], x0[1], x0[2], x0[3], x0[4],
-                   P0(0, 0), P0(1, 1), P0(2, 2), P0(3, 3), P0(4, 4));
+      std::fprintf(stderr, "reset t0 %.17g x0 %g %g %g %g %g P0 %g %g %g %g %g\n", t0, x0[0], x0[1], x0[2], x0[3],
+                   x0[4], P0(0, 0), P0(1, 1), P0(2, 2), P0(3, 3), P0(4, 4));
     }
     check_covariance(fusion.covariance(), floor, 0.0, true);
   }
@@ -155,8 +158,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         PlanarFusion::Covariance Q;
         fusion.filter().model().process_noise(fusion.state(), offroad::PlanarModel::Control(), span, Q);
         const double f = F.cwiseAbs().rowwise().sum().maxCoeff();
-        scale_seen = std::max(scale_seen, 5.0 * f * f * fusion.covariance().cwiseAbs().maxCoeff() +
-                                              Q.cwiseAbs().maxCoeff());
+        scale_seen =
+            std::max(scale_seen, 5.0 * f * f * fusion.covariance().cwiseAbs().maxCoeff() + Q.cwiseAbs().maxCoeff());
       }
     }
     const double time_before = fusion.time();
@@ -225,10 +228,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
     // Invariants after every call.
     OFFROAD_FUZZ_CHECK(fusion.state().allFinite(), "state not finite");
-    OFFROAD_FUZZ_CHECK(std::abs(fusion.state()[offroad::PlanarModel::kYaw]) <= offroad::kPi<double>,
-                       "yaw not wrapped");
-    if (finite_input && (std::abs(t) > 1e5 || std::abs(a) > 1e5 || std::abs(b) > 1e5 ||
-                         R.cwiseAbs().maxCoeff() > 1e6)) {
+    OFFROAD_FUZZ_CHECK(std::abs(fusion.state()[offroad::PlanarModel::kYaw]) <= offroad::kPi<double>, "yaw not wrapped");
+    if (finite_input &&
+        (std::abs(t) > 1e5 || std::abs(a) > 1e5 || std::abs(b) > 1e5 || R.cwiseAbs().maxCoeff() > 1e6)) {
       plausible = false;
     }
     if (fusion.state().cwiseAbs().maxCoeff() > 1e5) plausible = false;

@@ -174,8 +174,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     double scan_hi = -std::numeric_limits<double>::infinity();
     for (int i = 0; i < count; ++i) {
       const float x = points(i, 0), y = points(i, 1), z = points(i, 2);
-      const bool ok = std::abs(x) <= lim && std::abs(y) <= lim && std::abs(z) <= lim &&
-                      !(x == 0.0f && y == 0.0f && z == 0.0f);
+      const bool ok =
+          std::abs(x) <= lim && std::abs(y) <= lim && std::abs(z) <= lim && !(x == 0.0f && y == 0.0f && z == 0.0f);
       if (!ok) {
         ++invalid;
         continue;
@@ -222,7 +222,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check_layers(mapper, z_lo, z_hi, max_known);
     if (params.scans == 1) {
       std::size_t known = 0;
-      for (Eigen::Index i = 0; i < mapper.fused().certainty.size(); ++i) known += mapper.fused().certainty.data()[i] > 0.0f;
+      for (Eigen::Index i = 0; i < mapper.fused().certainty.size(); ++i)
+        known += mapper.fused().certainty.data()[i] > 0.0f;
       OFFROAD_FUZZ_CHECK(known == s.cells_observed, "one-scan ring: known cells != the scan's observed cells");
     }
   }

@@ -231,7 +231,7 @@ def planar_fusion():
     }
 
 
-def sampler_input(cells, w, h, pose, target=None, path=None, samples=(2, 2, 2), shape=0x30, weights=0x00, misc=0x01,
+def sampler_input(cells, w, h, pose, target=None, path=None, samples=(2, 2, 2), shape=0x11, weights=0x00, misc=0x01,
                   res=0, origin=(0, 0)):
     out = bytes([samples[0] - 1, samples[1] - 1, samples[2] - 1, shape, weights, misc, w - 1, h - 1, res,
                  origin[0] + 20, origin[1] + 20])

@@ -667,6 +667,38 @@ TEST(ArcSegmentSampler, BadInputGivesStatusNotGarbage) {
   EXPECT_TRUE(s.evaluate(m.view(), {0.0, 0.0, 0.0}, path).ok());
 }
 
+// Found by fuzz_arc_segment_sampler: a finite target at 1e300 m made |end - target| infinite and,
+// with a zero distance weight, every total NaN; a target heading of 3e38 rad overflowed the
+// integer wrap of the heading error (undefined behaviour).
+TEST(ArcSegmentSampler, AbsurdTargetsGiveNoTargetOrFiniteCosts) {
+  ArcSegmentSamplerParams p;
+  p.distance_weight = 0.0;
+  ArcSegmentSampler s(p);
+  Map m(100, 0.2, 0.0, 0.0);
+  offroad::PathTarget target;
+  target.point = {1e300, 0.0};
+  const auto& far = s.evaluate(m.view(), {0.0, 0.0, 0.0}, target);
+  EXPECT_EQ(far.status, ArcSamplerStatus::kNoTarget);
+  EXPECT_EQ(far.advice, SpeedAdvice::kStop);
+  target.point = {2e9, 0.0};
+  EXPECT_EQ(s.evaluate(m.view(), {0.0, 0.0, 0.0}, target).status, ArcSamplerStatus::kNoTarget);
+  target.point = {5.0, 0.0};
+  target.heading_rad = 3e38;
+  const auto& r = s.evaluate(m.view(), {0.0, 0.0, 0.0}, target);
+  ASSERT_TRUE(r.ok());
+  for (const auto& c : r.candidates) {
+    EXPECT_TRUE(std::isfinite(c.cost.total));
+    EXPECT_LE(std::abs(c.cost.heading_error_rad), offroad::kPi<double>);
+  }
+  // The same as the wrapped heading.
+  ArcSegmentSampler s2(p);
+  target.heading_rad = offroad::wrap_angle(3e38);
+  const auto& r2 = s2.evaluate(m.view(), {0.0, 0.0, 0.0}, target);
+  ASSERT_TRUE(r2.ok());
+  EXPECT_EQ(r.best.index, r2.best.index);
+  EXPECT_DOUBLE_EQ(r.best.cost.total, r2.best.cost.total);
+}
+
 TEST(ArcSegmentSampler, ParameterValidationNamesTheField) {
   auto expect_invalid = [](ArcSegmentSamplerParams p, const char* field) {
     try {

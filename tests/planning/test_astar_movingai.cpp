@@ -142,6 +142,18 @@ void expect_parse_error(const std::function<void()>& parse, long line, const std
   }
 }
 
+// Found while writing fuzz_movingai: a 32768 x 32768 header reserved 1 GiB before the rows were
+// read; now the reservation is bounded by the text and the short file fails on its rows.
+TEST(MovingAiParser, HugeHeaderWithOneRowIsAParseErrorNotAnAllocation) {
+  try {
+    offroad::parse_movingai_map("type octile\nheight 32768\nwidth 32768\nmap\n..\n", "huge.map");
+    ADD_FAILURE() << "expected ParseError";
+  } catch (const offroad::ParseError& e) {
+    EXPECT_EQ(e.file(), "huge.map");
+    EXPECT_EQ(e.line(), 5);
+  }
+}
+
 TEST(MovingAiParser, MapErrorsNameFileAndLine) {
   auto map = [](const std::string& text) { return [text] { offroad::parse_movingai_map(text, "bad.txt"); }; };
   expect_parse_error(map("type tile\n"), 1, "type octile");
