@@ -5,7 +5,8 @@
 # corpus is never written) with tests/fuzz/<name>.dict when present. Any crash, sanitizer
 # report, broken invariant (__builtin_trap), uncaught exception, leak, timeout or out-of-memory
 # is a finding: its input is kept in BUILD_DIR/fuzz-findings/<name>/ and the script exits 1.
-# Prints one line per target and then `fuzzers=<N> findings=<M>`.
+# Prints one line per target (executions, exec/s, corpus growth) and then
+# `fuzzers=<N> findings=<M> executions=<total>`.
 # Environment: FUZZ_ARGS adds libFuzzer options to every run (e.g. FUZZ_ARGS=-max_len=65536).
 set -euo pipefail
 
@@ -30,6 +31,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fuzzers=0
 findings=0
+executions=0
 for binary in "${binaries[@]}"; do
   target=$(basename "$binary")
   name=${target#fuzz_}
@@ -63,10 +65,11 @@ for binary in "${binaries[@]}"; do
     grep -E 'ERROR: |SUMMARY: |fuzz invariant violated|runtime error|deadly signal|uncaught exception' "$log" |
       head -n 8 | sed 's/^/    /' || true
   else
+    executions=$((executions + runs))
     corpus_now=$(find "$corpus" -type f | wc -l)
     rate=$((runs / (secs > 0 ? secs : 1)))
     echo "ok $target: $runs runs in ${secs}s ($rate exec/s), corpus $seeds -> $corpus_now inputs"
   fi
 done
-echo "fuzzers=$fuzzers findings=$findings"
+echo "fuzzers=$fuzzers findings=$findings executions=$executions"
 [ "$findings" -eq 0 ]
