@@ -165,9 +165,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::uint8_t pose_mode = in.u8();
     Eigen::Vector3d t;
     for (int k = 0; k < 3; ++k) t[k] = (pose_mode & 1u) ? in.real(1e3) : t_prev[k] + in.real(3.0);
-    // Known and not fixed here (docs/robustness.md, "Open"): world heights beyond about 1e37 m
-    // (a pose at z = -FLT_MAX) overflow the float hole filling to -inf. Keep |z| <= 1e30 m.
-    if (std::isfinite(t.z()) && std::abs(t.z()) > 1e30) t.z() = 0.0;
     Eigen::Quaterniond q(1.0, 0.0, 0.0, 0.0);
     if (pose_mode & 2u) q = Eigen::Quaterniond(in.real(1.0), in.real(1.0), in.real(1.0), in.real(1.0)).normalized();
     Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();

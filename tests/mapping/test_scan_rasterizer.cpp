@@ -178,6 +178,31 @@ TEST(ScanRasterizer, NonFinitePoseRasterizesNothing) {
   EXPECT_EQ(layers.observed_cells().size(), 0u);
 }
 
+// A pose far beyond any terrain (found by fuzz_terrain_mapper: z = -FLT_MAX overflowed the hole
+// filling downstream) is rejected like a NaN pose; one just inside the bound is used.
+TEST(ScanRasterizer, AbsurdPoseHeightIsRejectedLikeANanPose) {
+  WrappingGridParams grid;
+  grid.size_cells = 32;
+  ScanLayers layers(grid);
+  ScanRasterizer rasterizer;
+  std::vector<Eigen::Vector3f> points = {{1.0f, 2.0f, 0.0f}};
+  auto pose = Eigen::Isometry3f::Identity();
+  for (const float z : {-std::numeric_limits<float>::max(), 1.0e6f, -1.0e5f * 1.001f}) {
+    pose.translation().z() = z;
+    const auto stats = rasterizer.rasterize(points, pose, layers);
+    EXPECT_FALSE(stats.pose_valid) << z;
+    EXPECT_EQ(stats.points_rejected, 1u) << z;
+    EXPECT_EQ(layers.observed_cells().size(), 0u) << z;
+  }
+  pose.translation().z() = -0.99e5f;
+  const auto stats = rasterizer.rasterize(points, pose, layers);
+  EXPECT_TRUE(stats.pose_valid);
+  EXPECT_EQ(stats.points_used, 1u);
+  const auto cell = layers.cell(5, 10);  // floor(1.0 / 0.2), floor(2.0 / 0.2)
+  ASSERT_TRUE(cell.has_value());
+  EXPECT_EQ(cell->max_height_m, -0.99e5f);
+}
+
 TEST(ScanRasterizer, InvalidParametersNameTheField) {
   ScanRasterizerParams params;
   params.roi_radius_m = -1.0;

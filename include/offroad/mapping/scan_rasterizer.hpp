@@ -61,12 +61,17 @@ struct ScanRasterizerParams {
   /// operations in the same order (no FMA), so the results are bit-identical; false always runs
   /// the baseline (SSE2) build.
   bool use_avx2_if_available = true;
+  /// A sensor pose higher or lower than ±this (world z) is absurd and rejected like a NaN pose:
+  /// heights near the float range would overflow the hole filling's sums downstream.
+  float max_abs_pose_height_m = 1.0e5f;
 
   void validate() const {
     require(std::isfinite(roi_radius_m) && roi_radius_m > 0.0, "roi_radius_m", "must be finite and > 0");
     require(std::isfinite(obstacle_threshold_m) && obstacle_threshold_m >= 0.0f, "obstacle_threshold_m",
             "must be finite and >= 0");
     require(std::isfinite(max_abs_coordinate_m) && max_abs_coordinate_m > 0.0f, "max_abs_coordinate_m",
+            "must be finite and > 0");
+    require(std::isfinite(max_abs_pose_height_m) && max_abs_pose_height_m > 0.0f, "max_abs_pose_height_m",
             "must be finite and > 0");
   }
 };
@@ -80,7 +85,7 @@ struct ScanStats {
   std::size_t points_outside_roi = 0;  ///< beyond roi_radius_m or outside the map's ROI square
   std::size_t cells_observed = 0;
   std::size_t obstacle_cells = 0;
-  bool pose_valid = true;  ///< false: the pose was not finite; nothing was rasterized
+  bool pose_valid = true;  ///< false: the pose was not finite (or |z| > max_abs_pose_height_m); nothing was rasterized
 };
 
 namespace detail {
@@ -176,7 +181,7 @@ class ScanRasterizer {
     ScanStats stats;
     const Eigen::Matrix3f rot = sensor_to_world.linear();
     const Eigen::Vector3f trans = sensor_to_world.translation();
-    if (!rot.allFinite() || !trans.allFinite() ||
+    if (!rot.allFinite() || !trans.allFinite() || !(std::abs(trans.z()) <= params_.max_abs_pose_height_m) ||
         !out.reset_centred_on(static_cast<double>(trans.x()), static_cast<double>(trans.y()))) {
       stats.pose_valid = false;
       stats.points_in = point_count(points);

@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -140,7 +141,7 @@ class TerrainMapper {
     const double x = static_cast<double>(t.x());
     const double y = static_cast<double>(t.y());
     if (!sensor_to_world.linear().allFinite() || !t.allFinite() || !ring_.index().accepts(x) ||
-        !ring_.index().accepts(y)) {
+        !ring_.index().accepts(y) || !(std::abs(t.z()) <= params_.rasterizer.max_abs_pose_height_m)) {
       stats_.pose_valid = false;
       stats_.scan = ScanStats{};
       stats_.scan.pose_valid = false;
