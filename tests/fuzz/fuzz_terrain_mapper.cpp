@@ -207,7 +207,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     OFFROAD_FUZZ_CHECK(s.points_used + s.points_rejected == s.points_in, "used + rejected != points_in");
     const bool finite_pose = pose.matrix().allFinite();
     if (!finite_pose) OFFROAD_FUZZ_CHECK(!st.pose_valid, "a non-finite pose was accepted");
-    if (finite_pose && std::abs(trans.x()) < 1e12 && std::abs(trans.y()) < 1e12) {
+    // Heights beyond max_abs_pose_height_m are rejected on purpose (they overflowed the hole
+    // filling); within that and 1e12 m horizontally a finite pose must be used.
+    const bool sane_height = std::abs(pose.translation().z()) <= offroad::ScanRasterizerParams{}.max_abs_pose_height_m;
+    if (finite_pose && !sane_height) OFFROAD_FUZZ_CHECK(!st.pose_valid, "an absurd pose height was accepted");
+    if (finite_pose && sane_height && std::abs(trans.x()) < 1e12 && std::abs(trans.y()) < 1e12) {
       OFFROAD_FUZZ_CHECK(st.pose_valid, "a finite pose within 1e12 m was rejected");
     }
     OFFROAD_FUZZ_CHECK(st.pose_valid == s.pose_valid, "the two pose_valid flags differ");
@@ -227,6 +231,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (s.points_used > 0) {
       z_lo = std::min(z_lo, scan_lo);
       z_hi = std::max(z_hi, scan_hi);
+    }
+    // A scan without data changes nothing (the ring does not age): it is not one of the n held.
+    OFFROAD_FUZZ_CHECK(st.updated == (s.cells_observed > 0), "updated != the scan observed cells");
+    if (!st.updated) {
+      OFFROAD_FUZZ_CHECK(before.same(mapper), "a scan without data changed the map");
+      continue;
     }
     observed.push_back(s.cells_observed);
     if (observed.size() > static_cast<std::size_t>(params.scans)) observed.pop_front();
