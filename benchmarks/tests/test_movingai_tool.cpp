@@ -10,50 +10,17 @@
 #include <sstream>
 #include <string>
 
+#include "offroad_tool_test.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using offroad::test::ToolRun;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class MovingAiTool : public ::testing::Test {
+class MovingAiTool : public offroad::test::ToolTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("offroad_movingai_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  ToolRun run(const std::string& args) const {
-    const std::string cmd = std::string("\"") + OFFROAD_MOVINGAI_EXE + "\" " + args + " >\"" +
-                            (dir_ / "stdout.txt").string() + "\" 2>\"" + (dir_ / "stderr.txt").string() + "\"";
-    ToolRun r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir_ / "stdout.txt");
-    r.err = slurp(dir_ / "stderr.txt");
-    return r;
-  }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path path = dir_ / name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-  }
-
-  fs::path dir_;
+  MovingAiTool() : ToolTest(OFFROAD_MOVINGAI_EXE, "offroad_movingai_test_") {}
 };
 
 // 4 x 3 with a wall in column 2 open only in the bottom row (y = 2). Without corner cutting,

@@ -11,50 +11,17 @@
 #include <string>
 #include <utility>
 
+#include "offroad_tool_test.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using offroad::test::ToolRun;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class DemoParamsTool : public ::testing::Test {
+class DemoParamsTool : public offroad::test::ToolTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("offroad_demo_params_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  ToolRun run(const std::string& args) const {
-    const std::string cmd = std::string("\"") + OFFROAD_DEMO_EXE + "\" " + args + " >\"" +
-                            (dir_ / "stdout.txt").string() + "\" 2>\"" + (dir_ / "stderr.txt").string() + "\"";
-    ToolRun r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir_ / "stdout.txt");
-    r.err = slurp(dir_ / "stderr.txt");
-    return r;
-  }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path path = dir_ / name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-  }
-
-  fs::path dir_;
+  DemoParamsTool() : ToolTest(OFFROAD_DEMO_EXE, "offroad_demo_params_test_") {}
 };
 
 TEST_F(DemoParamsTool, TheExampleFileIsTheDefaultAndAFileChangesWhatItNames) {

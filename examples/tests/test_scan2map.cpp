@@ -19,44 +19,17 @@
 #include "offroad/mapping/scan_rasterizer.hpp"
 #include "offroad/mapping/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
+#include "offroad_tool_test.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using offroad::test::ToolRun;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class Scan2MapTool : public ::testing::Test {
+class Scan2MapTool : public offroad::test::ToolTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("offroad_scan2map_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  ToolRun run(const std::string& args) const {
-    const std::string cmd = std::string("\"") + OFFROAD_SCAN2MAP_EXE + "\" " + args + " >\"" +
-                            (dir_ / "stdout.txt").string() + "\" 2>\"" + (dir_ / "stderr.txt").string() + "\"";
-    ToolRun r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir_ / "stdout.txt");
-    r.err = slurp(dir_ / "stderr.txt");
-    return r;
-  }
+  Scan2MapTool() : ToolTest(OFFROAD_SCAN2MAP_EXE, "offroad_scan2map_test_") {}
 
   fs::path write_kitti(const std::string& name, const std::vector<float>& xyzi) const {
     const fs::path path = dir_ / name;
@@ -64,8 +37,6 @@ class Scan2MapTool : public ::testing::Test {
     f.write(reinterpret_cast<const char*>(xyzi.data()), static_cast<std::streamsize>(xyzi.size() * sizeof(float)));
     return path;
   }
-
-  fs::path dir_;
 };
 
 /// The last line's key=value pairs.
