@@ -231,15 +231,99 @@ TEST(TerrainWorld, ManyObstaclesMatchBruteForceMarchingAndClearance) {
     }
   }
   EXPECT_GT(hits, 40);
-  // Clearance against a scan of every obstacle footprint.
+  // Clearance against a scan of every obstacle footprint: a frustum's base circle (exact), an
+  // ellipsoid's horizontal ellipse (the ground is far below, so all of it stands above the ground),
+  // here sampled at 4000 points; clearance() uses a 32-point outline, a few millimetres off.
+  std::vector<std::vector<Eigen::Vector2d>> ellipses(obstacles.size());
+  for (std::size_t k = 0; k < obstacles.size(); ++k) {
+    const Obstacle& ob = obstacles[k];
+    if (ob.shape != offroad::sim::ObstacleShape::kEllipsoid) continue;
+    for (int j = 0; j < 4000; ++j) {
+      const double a = 2.0 * 3.141592653589793 * j / 4000;
+      ellipses[k].emplace_back(ob.position_m.x() + ob.semi_axes_m.x() * std::cos(a),
+                               ob.position_m.y() + ob.semi_axes_m.y() * std::sin(a));
+    }
+  }
   for (int i = 0; i < 500; ++i) {
     const double x = rng.uniform(-25, 25), y = rng.uniform(-25, 25);
     double expected = 3.0;
-    for (const auto& ob : obstacles) {
-      expected = std::min(expected, std::hypot(x - ob.position_m.x(), y - ob.position_m.y()) - ob.footprint_radius_m());
+    bool exact = true;
+    for (std::size_t k = 0; k < obstacles.size(); ++k) {
+      const Obstacle& ob = obstacles[k];
+      double d = std::hypot(x - ob.position_m.x(), y - ob.position_m.y()) - ob.footprint_radius_m();
+      if (!ellipses[k].empty()) {
+        d = 1e9;
+        for (const auto& p : ellipses[k]) d = std::min(d, std::hypot(x - p.x(), y - p.y()));
+        const double u = (x - ob.position_m.x()) / ob.semi_axes_m.x(), v = (y - ob.position_m.y()) / ob.semi_axes_m.y();
+        if (u * u + v * v < 1.0) d = -d;
+      }
+      if (d < expected) {
+        expected = d;
+        exact = ellipses[k].empty();
+      }
     }
-    EXPECT_NEAR(world.clearance(x, y, 3.0), expected, 1e-12) << x << " " << y;
+    EXPECT_NEAR(world.clearance(x, y, 3.0), expected, exact ? 1e-12 : 0.03) << x << " " << y;
   }
+}
+
+// A rock seated on a steep slope the way the scenarios seat rocks (its centre at the lowest ground
+// under it) is buried on its uphill side: only the part whose top is more than
+// drive_over_height_m above the ground counts. Reference: a 5 mm grid over the rock's footprint,
+// marking the points where its top is that high above the plane, and the distance to the nearest
+// marked point.
+TEST(TerrainWorld, ClearanceOfARockOnASlopeCountsOnlyItsPartAboveTheGround) {
+  const double slope = 0.5, r = 0.8, semi_z = 0.55;
+  const double drive_over = offroad::sim::TerrainWorldParams{}.drive_over_height_m;
+  EXPECT_EQ(drive_over, 0.1);
+  TerrainWorld world = plane_world(10.0, 0.1, slope, 0.0, 0.0);  // z = 0.5 x: uphill towards +x
+  const double cz = world.min_ground_around(0.0, 0.0, r);
+  EXPECT_NEAR(cz, -slope * r, 1e-6);
+  world.add_obstacles(
+      {Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(0.0, 0.0, cz), Eigen::Vector3d(r, r, semi_z))});
+  std::vector<Eigen::Vector2d> above;
+  const double step = 0.005;
+  for (double y = -r; y <= r; y += step) {
+    for (double x = -r; x <= r; x += step) {
+      const double q = 1.0 - (x * x + y * y) / (r * r);
+      if (q > 0.0 && cz + semi_z * std::sqrt(q) > slope * x + drive_over) above.emplace_back(x, y);
+    }
+  }
+  ASSERT_GT(above.size(), 1000u);
+  double uphill_reach = 0.0;
+  for (const auto& p : above) uphill_reach = std::max(uphill_reach, p.x());
+  EXPECT_LT(uphill_reach, 0.5 * r);  // buried well inside its footprint circle on the uphill side
+  for (int i = 0; i < 72; ++i) {
+    for (const double dist : {1.0, 1.5, 2.5}) {
+      const double a = 2.0 * 3.141592653589793 * i / 72;
+      const double x = dist * std::cos(a), y = dist * std::sin(a);
+      double expected = 1e9;
+      for (const auto& p : above) expected = std::min(expected, std::hypot(x - p.x(), y - p.y()));
+      EXPECT_NEAR(world.clearance(x, y, 5.0), expected, 0.01) << x << " " << y;
+    }
+  }
+  // Uphill, one metre from the centre, the old footprint-circle answer (0.2 m) is far too small.
+  EXPECT_GT(world.clearance(1.0, 0.0, 5.0), 1.0 - uphill_reach - 0.01);
+  EXPECT_GT(world.clearance(1.0, 0.0, 5.0), 0.2 + 0.3);
+  // Inside the part above the ground the clearance is negative; over the buried part positive.
+  EXPECT_LT(world.clearance(-0.3, 0.0, 5.0), 0.0);
+  EXPECT_GT(world.clearance(0.7, 0.0, 5.0), 0.0);
+  // A rock whose top stays within drive_over_height_m of the ground everywhere does not count at
+  // all; with the height set to 0, every part above the ground counts.
+  const auto flat_rock = [&](double ground_z, double drive_over_m) {
+    const auto g = offroad::sim::test::square_nodes(10.0, 0.1);
+    offroad::sim::TerrainWorldParams p;
+    p.drive_over_height_m = drive_over_m;
+    TerrainWorld flat(offroad::sim::test::sample(g, [=](double, double) { return ground_z; }), g, p);
+    flat.add_obstacles(
+        {Obstacle::ellipsoid(ObstacleKind::kRock, Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(r, r, semi_z))});
+    return flat.clearance(2.0, 0.0, 5.0);
+  };
+  EXPECT_EQ(flat_rock(0.5, 0.1), 5.0);  // 5 cm above the ground at its highest
+  EXPECT_EQ(flat_rock(0.6, 0.0), 5.0);  // buried
+  // 5 cm above the ground with the height at 0: the part where the top is above z = 0.5, a disk of
+  // radius r sqrt(1 - (0.5 / 0.55)^2).
+  EXPECT_NEAR(flat_rock(0.5, 0.0), 2.0 - r * std::sqrt(1.0 - (0.5 / semi_z) * (0.5 / semi_z)), 0.005);
+  EXPECT_NEAR(flat_rock(-1.0, 0.1), 2.0 - r, 0.005);  // a rock standing free: its footprint ellipse
 }
 
 TEST(TerrainWorld, GroundQueriesMatchTheSamples) {

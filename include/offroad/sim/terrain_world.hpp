@@ -33,10 +33,18 @@ struct TerrainWorldParams {
   int block_cells = 16;
   /// Side of an obstacle bucket.
   double obstacle_cell_m = 2.0;
+  /// A rock (an ellipsoid obstacle) counts for collisions only where it stands more than this
+  /// above the ground: a lower rim is driven over (the Warthog's wheels have a 0.3 m radius, and
+  /// the paper's planner treats any step below 0.5 m as terrain, not as an obstacle). Frustums
+  /// (cones, trunks, posts, brush) always count with their whole base circle. 0 counts any part
+  /// above the ground.
+  double drive_over_height_m = 0.1;
 
   void validate() const {
     require(block_cells >= 1 && block_cells <= 1024, "block_cells", "must be in [1, 1024]");
     require(obstacle_cell_m > 0.0 && std::isfinite(obstacle_cell_m), "obstacle_cell_m", "must be > 0");
+    require(drive_over_height_m >= 0.0 && std::isfinite(drive_over_height_m), "drive_over_height_m",
+            "must be finite and >= 0");
   }
 };
 
@@ -88,6 +96,20 @@ class TerrainWorld {
       obstacles_.push_back(o);
     }
     build_obstacle_index();
+    build_outlines();
+  }
+
+  /// Rays per outline of the part of an ellipsoid obstacle above the ground (see clearance()).
+  static constexpr int kOutlinePoints = 32;
+
+  /// True when ellipsoid `o` counts for collisions at (x, y): (x, y) lies inside its horizontal
+  /// footprint and its top surface there is more than `drive_over_height_m` above the ground.
+  bool ellipsoid_above_ground(const Obstacle& o, double x, double y) const {
+    const double u = (x - o.position_m.x()) / o.semi_axes_m.x();
+    const double v = (y - o.position_m.y()) / o.semi_axes_m.y();
+    const double q = 1.0 - u * u - v * v;
+    return q > 0.0 &&
+           o.position_m.z() + o.semi_axes_m.z() * std::sqrt(q) > ground_height(x, y) + params_.drive_over_height_m;
   }
 
   // ---- ground ------------------------------------------------------------------------------
@@ -123,8 +145,14 @@ class TerrainWorld {
   bool inside(double x, double y) const { return x >= x0_ && y >= y0_ && x <= x_max_m() && y <= y_max_m(); }
 
   // ---- clearance ---------------------------------------------------------------------------
-  /// Horizontal distance from (x, y) to the nearest footprint of an obstacle that collides,
-  /// negative inside one, capped at `max_distance_m` (nothing nearer).
+  /// Horizontal distance from (x, y) to the nearest part of an obstacle that collides and stands
+  /// above the ground, negative inside one, capped at `max_distance_m` (nothing nearer). A frustum
+  /// (cone, trunk, post, brush) counts with its whole base circle: it is sunk a few centimetres into
+  /// the lowest ground under it, so every side of it stands out. An ellipsoid (a rock) counts only
+  /// where its top is more than `drive_over_height_m` above the ground: a rock seated on a slope is
+  /// buried on its uphill side, and its footprint circle there is underground, where nothing can
+  /// touch it. That part is the outline computed by add_obstacles() (kOutlinePoints rays from the
+  /// centre, each cut where the rock sinks below that height; a few millimetres at rock sizes).
   double clearance(double x, double y, double max_distance_m = 5.0) const {
     double best = max_distance_m;
     if (obstacles_.empty()) return best;
@@ -136,8 +164,9 @@ class TerrainWorld {
         for (std::uint32_t k = bucket_start_[cell]; k < bucket_start_[cell + 1]; ++k) {
           const Obstacle& o = obstacles_[bucket_items_[k]];
           if (!o.collides) continue;
-          const double d = std::hypot(x - o.position_m.x(), y - o.position_m.y()) - o.footprint_radius_m();
-          best = std::min(best, d);
+          const double circle = std::hypot(x - o.position_m.x(), y - o.position_m.y()) - o.footprint_radius_m();
+          if (circle >= best) continue;  // the part above ground lies inside the footprint circle
+          best = std::min(best, o.shape == ObstacleShape::kFrustum ? circle : outline_distance(bucket_items_[k], x, y));
         }
       }
     }
@@ -444,6 +473,61 @@ class TerrainWorld {
     }
   }
 
+  // For every ellipsoid that collides: along kOutlinePoints rays from its centre, the outermost
+  // point where it counts (ellipsoid_above_ground; NaN where it does not on that ray). Scanned inward in
+  // 64 steps, then bisected: a region that comes and goes along a ray (a rock on a ridge) keeps its
+  // outermost part, which is the one a vehicle approaching from outside meets first.
+  void build_outlines() {
+    constexpr int kSteps = 64;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    outlines_.assign(obstacles_.size() * kOutlinePoints, Eigen::Vector2d(nan, nan));
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+      const Obstacle& o = obstacles_[i];
+      if (o.shape != ObstacleShape::kEllipsoid || !o.collides) continue;
+      for (int k = 0; k < kOutlinePoints; ++k) {
+        const double a = 2.0 * kPi<double> * k / kOutlinePoints;
+        const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+        const double reach = 1.0 / std::hypot(dir.x() / o.semi_axes_m.x(), dir.y() / o.semi_axes_m.y());
+        const auto above = [&](double d) {
+          return ellipsoid_above_ground(o, o.position_m.x() + d * dir.x(), o.position_m.y() + d * dir.y());
+        };
+        int j = kSteps - 1;  // step kSteps is the rim, never above ground (q = 0)
+        while (j >= 0 && !above(reach * j / kSteps)) --j;
+        if (j < 0) continue;
+        double lo = reach * j / kSteps, hi = reach * (j + 1) / kSteps;
+        for (int it = 0; it < 30; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (above(mid) ? lo : hi) = mid;
+        }
+        outlines_[i * kOutlinePoints + static_cast<std::size_t>(k)] =
+            Eigen::Vector2d(o.position_m.x() + lo * dir.x(), o.position_m.y() + lo * dir.y());
+      }
+    }
+  }
+
+  // Distance from (x, y) to the outline of ellipsoid `i` (its points and the segments between
+  // neighbouring points), negative where the rock counts at (x, y); +inf when no part of it does.
+  double outline_distance(std::size_t i, double x, double y) const {
+    const Eigen::Vector2d q(x, y);
+    const Eigen::Vector2d* pts = outlines_.data() + i * kOutlinePoints;
+    double best = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < kOutlinePoints; ++k) {
+      const Eigen::Vector2d& a = pts[k];
+      if (!std::isfinite(a.x())) continue;
+      best = std::min(best, (q - a).norm());
+      const Eigen::Vector2d& b = pts[(k + 1) % kOutlinePoints];
+      if (!std::isfinite(b.x())) continue;
+      const Eigen::Vector2d ab = b - a;
+      const double len2 = ab.squaredNorm();
+      if (len2 > 0.0) {
+        const double t = std::clamp((q - a).dot(ab) / len2, 0.0, 1.0);
+        best = std::min(best, (q - (a + t * ab)).norm());
+      }
+    }
+    if (std::isfinite(best) && ellipsoid_above_ground(obstacles_[i], x, y)) return -best;
+    return best;
+  }
+
   TerrainWorldParams params_;
   GridArray<float> heights_;
   GridGeometry nodes_;
@@ -459,6 +543,7 @@ class TerrainWorld {
   double obstacle_z_min_ = 0.0, obstacle_z_max_ = 0.0;
   std::vector<std::uint32_t> bucket_start_, bucket_items_;
   std::vector<double> bucket_top_, bucket_bottom_;
+  std::vector<Eigen::Vector2d> outlines_;
 };
 
 }  // namespace offroad::sim
