@@ -75,10 +75,17 @@ Eigen::Isometry3f vehicle_pose(float x, float y) {
   return pose;
 }
 
-void run_insert(benchmark::State& state, const Cloud& cloud) {
+/// Which build of the rasterizer's per-point loops runs (ScanRasterizerParams): the widest the CPU
+/// has (the default, what the goals are measured with), AVX2 at most, or the SSE2 baseline.
+enum class LoopBuild { kWidest, kAvx2, kSse2 };
+
+void run_insert(benchmark::State& state, const Cloud& cloud, LoopBuild build = LoopBuild::kWidest) {
   const offroad::WrappingGridParams grid;  // 512 x 512, 0.2 m
   offroad::ScanLayers layers(grid);
-  offroad::ScanRasterizer rasterizer;  // 25 m radius, 0.5 m threshold
+  offroad::ScanRasterizerParams params;  // 25 m radius, 0.5 m threshold
+  params.use_avx512_if_available = build == LoopBuild::kWidest;
+  params.use_avx2_if_available = build != LoopBuild::kSse2;
+  offroad::ScanRasterizer rasterizer(params);
   const Eigen::Map<const Cloud> points(cloud.data(), cloud.rows(), 4);
   const Eigen::Isometry3f pose = vehicle_pose(10.3f, -5.2f);
   offroad::ScanStats stats;
@@ -86,6 +93,7 @@ void run_insert(benchmark::State& state, const Cloud& cloud) {
     stats = rasterizer.rasterize(points, pose, layers);
     benchmark::DoNotOptimize(stats);
   }
+  state.SetLabel(rasterizer.uses_avx512() ? "AVX-512 build" : rasterizer.uses_avx2() ? "AVX2 build" : "SSE2 build");
   state.counters["points_used"] = static_cast<double>(stats.points_used);
   state.counters["cells"] = static_cast<double>(stats.cells_observed);
   state.SetItemsProcessed(state.iterations() * cloud.rows());
@@ -93,6 +101,11 @@ void run_insert(benchmark::State& state, const Cloud& cloud) {
 
 void BM_ScanInsertSynthetic(benchmark::State& state) { run_insert(state, synthetic_vlp32c()); }
 BENCHMARK(BM_ScanInsertSynthetic)->Name("ScanInsert/vlp32c_60k")->Unit(benchmark::kMicrosecond);
+// The same scan through the narrower builds, for the A/B in docs/performance.md.
+void BM_ScanInsertSyntheticAvx2(benchmark::State& state) { run_insert(state, synthetic_vlp32c(), LoopBuild::kAvx2); }
+BENCHMARK(BM_ScanInsertSyntheticAvx2)->Name("ScanInsert/vlp32c_60k/avx2_build")->Unit(benchmark::kMicrosecond);
+void BM_ScanInsertSyntheticSse2(benchmark::State& state) { run_insert(state, synthetic_vlp32c(), LoopBuild::kSse2); }
+BENCHMARK(BM_ScanInsertSyntheticSse2)->Name("ScanInsert/vlp32c_60k/sse2_build")->Unit(benchmark::kMicrosecond);
 
 void BM_ScanInsertRellis(benchmark::State& state) {
   Cloud cloud;

@@ -110,7 +110,8 @@ void expect_matches(const Reference& ref, const ScanLayers& layers, const offroa
 TEST(ScanRasterizer, MatchesBruteForceOnRandomCloudsAndPoses) {
   const std::uint64_t seed = 31337;
   OFFROAD_PRINT_SEED(seed);
-  std::printf("[ rasterizer ] AVX2 build of the loops: %s\n", ScanRasterizer().uses_avx2() ? "used" : "not used");
+  std::printf("[ rasterizer ] AVX2 build of the loops: %s, AVX-512 build: %s\n",
+              ScanRasterizer().uses_avx2() ? "used" : "not used", ScanRasterizer().uses_avx512() ? "used" : "not used");
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> coord(-40.0f, 40.0f);
   std::uniform_real_distribution<float> height(-3.0f, 3.0f);
@@ -146,17 +147,25 @@ TEST(ScanRasterizer, MatchesBruteForceOnRandomCloudsAndPoses) {
     const Reference ref = brute_force(cloud, pose, grid, params);
     expect_matches(ref, layers, stats, params, count);
     EXPECT_GT(stats.points_invalid, 0u);
-    // The baseline (SSE2) build of the loops, on the packed cloud and through the gathering path
-    // (a range of points), gives the same cells as the AVX2 build used above where the CPU has it.
+    // The baseline (SSE2) and AVX2 builds of the loops, on the packed cloud and through the
+    // gathering path (a range of points), give the same cells as the widest build used above
+    // (AVX-512 or AVX2 where the CPU has them).
     ScanRasterizerParams baseline = params;
     baseline.use_avx2_if_available = false;
     ScanRasterizer plain(baseline);
     EXPECT_FALSE(plain.uses_avx2());
+    EXPECT_FALSE(plain.uses_avx512());
+    ScanRasterizerParams avx2_only = params;
+    avx2_only.use_avx512_if_available = false;
+    ScanRasterizer avx2(avx2_only);
+    EXPECT_FALSE(avx2.uses_avx512());
     std::vector<Eigen::Vector3f> listed;
     for (Eigen::Index i = 0; i < cloud.rows(); ++i) listed.emplace_back(cloud(i, 0), cloud(i, 1), cloud(i, 2));
-    ScanLayers packed_layers(grid), listed_layers(grid);
+    ScanLayers packed_layers(grid), listed_layers(grid), avx2_layers(grid), avx2_listed_layers(grid);
     expect_matches(ref, packed_layers, plain.rasterize(cloud, pose, packed_layers), params, count);
     expect_matches(ref, listed_layers, rasterizer.rasterize(listed, pose, listed_layers), params, count);
+    expect_matches(ref, avx2_layers, avx2.rasterize(cloud, pose, avx2_layers), params, count);
+    expect_matches(ref, avx2_listed_layers, avx2.rasterize(listed, pose, avx2_listed_layers), params, count);
     // A second scan into the same layers starts fresh (only the cells of the first are reset).
     const auto pose2 = pose_from(place(rng), place(rng), 0.0, 0.0, 0.1, 1.0);
     const auto stats2 = rasterizer.rasterize(cloud, pose2, layers);

@@ -61,6 +61,11 @@ struct ScanRasterizerParams {
   /// operations in the same order (no FMA), so the results are bit-identical; false always runs
   /// the baseline (SSE2) build.
   bool use_avx2_if_available = true;
+  /// The same with a third build for AVX-512 (F, VL, BW, DQ): 32 vector registers (the transform
+  /// no longer spills), 16 lanes, and the rejected points dropped with vpcompressd. Still no FMA
+  /// (contraction is switched off for that build), so the bits are those of the baseline. Only
+  /// used when use_avx2_if_available is true too.
+  bool use_avx512_if_available = true;
   /// A sensor pose higher or lower than ±this (world z) is absurd and rejected like a NaN pose:
   /// heights near the float range would overflow the hole filling's sums downstream.
   float max_abs_pose_height_m = 1.0e5f;
@@ -153,6 +158,31 @@ __attribute__((target("avx2"))) inline int left_pack_avx2(std::int32_t* cells, f
   }
   return out;
 }
+
+/// left_pack_avx2 with AVX-512: vpcompressd keeps the lanes of the mask in order.
+__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) inline int left_pack_avx512(std::int32_t* cells, float* z,
+                                                                                          int count,
+                                                                                          std::int32_t limit) {
+  const __m512i lim = _mm512_set1_epi32(limit);
+  int out = 0;
+  int k = 0;
+  for (; k + 16 <= count; k += 16) {
+    const __m512i c = _mm512_loadu_si512(cells + k);
+    const __m512 h = _mm512_loadu_ps(z + k);
+    const __mmask16 m = _mm512_cmplt_epi32_mask(c, lim);
+    _mm512_storeu_si512(cells + out, _mm512_maskz_compress_epi32(m, c));
+    _mm512_storeu_ps(z + out, _mm512_maskz_compress_ps(m, h));
+    out += __builtin_popcount(static_cast<unsigned>(m));
+  }
+  for (; k < count; ++k) {
+    const std::int32_t c = cells[k];
+    const float h = z[k];
+    cells[out] = c;
+    z[out] = h;
+    out += static_cast<int>(c < limit);
+  }
+  return out;
+}
 #endif
 
 }  // namespace detail
@@ -167,12 +197,17 @@ class ScanRasterizer {
   explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {
 #if OFFROAD_SCAN_AVX2_DISPATCH
     avx2_ = params_.use_avx2_if_available && __builtin_cpu_supports("avx2");
+    avx512_ = avx2_ && params_.use_avx512_if_available && __builtin_cpu_supports("avx512f") &&
+              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+              __builtin_cpu_supports("avx512dq");
 #endif
   }
 
   const ScanRasterizerParams& params() const { return params_; }
   /// True when the per-point loops run in the AVX2 build (see use_avx2_if_available).
   bool uses_avx2() const { return avx2_; }
+  /// True when they run in the AVX-512 build (see use_avx512_if_available).
+  bool uses_avx512() const { return avx512_; }
 
   /// Resets `out` to a fresh scan centred on the sensor's (x, y), rasterizes `points` (sensor
   /// frame) with `sensor_to_world`, and finalizes certainty and obstacle. No allocation.
@@ -294,6 +329,9 @@ class ScanRasterizer {
   /// bounded values only. Returns the number of invalid points.
   template <int kStride>
   OFFROAD_SCAN_INLINE std::int32_t transform_chunk(const float* src, int count) {
+#if defined(__clang__)
+#pragma clang fp contract(off)  // the AVX-512 build has FMA: keep the baseline's rounding
+#endif
     const Frame f = frame_;  // a local copy: stores cannot alias it, so the loop vectorizes
     const std::uint32_t tx_bits = bits_of(f.t[0]);
     const std::uint32_t ty_bits = bits_of(f.t[1]);
@@ -339,6 +377,9 @@ class ScanRasterizer {
   /// it with pass 1 measured slower: the merged loop runs out of vector registers.)
   template <bool kPowerOfTwo>
   OFFROAD_SCAN_INLINE std::int32_t bin_cells_inside(int count) {
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#endif
     const Frame f = frame_;
     std::int32_t used = 0;
     for (int k = 0; k < count; ++k) {
@@ -369,6 +410,9 @@ class ScanRasterizer {
   /// |local| < 2 R + 4 < kFloorOffset by the radius clamp.
   template <bool kPowerOfTwo>
   OFFROAD_SCAN_INLINE std::int32_t bin_cells_general(int count) {
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#endif
     const Frame f = frame_;  // a local copy: stores to cell_ cannot alias it, so the loop vectorizes
     std::int32_t used = 0;
     for (int k = 0; k < count; ++k) {
@@ -397,12 +441,16 @@ class ScanRasterizer {
   template <int kStride>
   void process_chunk(const float* src, int count, ScanLayers& out, ScanStats& stats) {
 #if OFFROAD_SCAN_AVX2_DISPATCH
+    if (avx512_) {
+      process_chunk_avx512<kStride>(src, count, out, stats);
+      return;
+    }
     if (avx2_) {
       process_chunk_avx2<kStride>(src, count, out, stats);
       return;
     }
 #endif
-    process_chunk_impl<kStride, false>(src, count, out, stats);
+    process_chunk_impl<kStride, 0>(src, count, out, stats);
   }
 #if OFFROAD_SCAN_AVX2_DISPATCH
   /// The same loops compiled for AVX2 (8 floats / 4 doubles per instruction; no FMA, so the
@@ -410,11 +458,25 @@ class ScanRasterizer {
   template <int kStride>
   __attribute__((target("avx2"))) void process_chunk_avx2(const float* src, int count, ScanLayers& out,
                                                           ScanStats& stats) {
-    process_chunk_impl<kStride, true>(src, count, out, stats);
+    process_chunk_impl<kStride, 1>(src, count, out, stats);
+  }
+  /// And for AVX-512, which has FMA: both compilers would contract a * b + c into one (GCC's
+  /// default -ffp-contract=fast, Clang's "on"), changing the rounding. GCC's contraction is
+  /// switched off for the function; Clang's by the pragmas in transform_chunk and bin_cells_*.
+  template <int kStride>
+#if defined(__clang__)
+  __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq")))
+#else
+  __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), optimize("fp-contract=off")))
+#endif
+  void
+  process_chunk_avx512(const float* src, int count, ScanLayers& out, ScanStats& stats) {
+    process_chunk_impl<kStride, 2>(src, count, out, stats);
   }
 #endif
 
-  template <int kStride, bool kLeftPack>
+  /// kIsa: 0 the baseline build, 1 AVX2, 2 AVX-512.
+  template <int kStride, int kIsa>
   OFFROAD_SCAN_INLINE void process_chunk_impl(const float* src, int count, ScanLayers& out, ScanStats& stats) {
     // A power-of-two N uses a mask and a shift, because SSE2 has no 32-bit vector multiply
     // (measured: the emulated multiply was ~15% of the front end).
@@ -430,9 +492,13 @@ class ScanRasterizer {
     // AVX2 only: when many points of the chunk were rejected, drop them before the scalar max /
     // min update (8 at a time, a table permute) instead of sending them to the discard cells.
     // With few rejects the pack costs more than it saves (measured on the real scan: +7%).
-    if constexpr (kLeftPack) {
+    if constexpr (kIsa == 1) {
       if (5 * (count - used) > 2 * count) {
         accumulated = detail::left_pack_avx2(cell_.data(), zw_.data(), count, frame_.discard);
+      }
+    } else if constexpr (kIsa == 2) {
+      if (used < count) {
+        accumulated = detail::left_pack_avx512(cell_.data(), zw_.data(), count, frame_.discard);
       }
     }
 #endif
@@ -444,6 +510,7 @@ class ScanRasterizer {
 
   ScanRasterizerParams params_;
   bool avx2_ = false;
+  bool avx512_ = false;
   Frame frame_{};
   alignas(64) std::array<float, kChunk> x_{};
   alignas(64) std::array<float, kChunk> y_{};
