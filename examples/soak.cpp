@@ -164,6 +164,30 @@ bool cost_map_has_nan(const Mapper& mapper) {
   return nan;
 }
 
+/// The obstacle the vehicle touches (for the collision line): its kind, its place in the scenario's
+/// frame and how far its top stands above the ground under its centre.
+struct Touched {
+  const char* kind = "none";
+  double x = 0.0, y = 0.0, height_m = 0.0;
+};
+Touched touched(const offroad::sim::TerrainWorld& world, const offroad::sim::VehicleSimulator& car) {
+  static constexpr const char* kKinds[] = {"cone", "tree", "canopy", "rock", "brush", "post"};
+  Touched t;
+  double best = 1e9;
+  const offroad::Pose2d& p = car.state().pose;
+  for (const auto& o : world.obstacles()) {
+    if (!o.collides) continue;
+    const double d = std::hypot(o.position_m.x() - p.x, o.position_m.y() - p.y) - o.footprint_radius_m();
+    if (d >= best) continue;
+    best = d;
+    t.kind = kKinds[static_cast<int>(o.kind)];
+    t.x = o.position_m.x();
+    t.y = o.position_m.y();
+    t.height_m = o.top_z_m() - world.ground_height(t.x, t.y);
+  }
+  return t;
+}
+
 enum class Phase { kDriving, kSettling, kFlushing };
 
 }  // namespace
@@ -249,11 +273,15 @@ int main(int argc, char** argv) {
       cycle_ms_max_all = std::max(cycle_ms_max_all, c.cycle_ms);
       if (c.collided) {
         const offroad::Pose2d p = driver.true_pose();
+        const offroad::Pose2d e = pipeline.fusion().pose();
+        const Touched t = touched(worlds[world].world, driver.vehicle());
         std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
                     " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
-                    "status=%s\n",
+                    "status=%s obstacle=%s obstacle_x=%.2f obstacle_y=%.2f obstacle_height_m=%.2f clearance_m=%.3f "
+                    "estimate_error_m=%.2f\n",
                     c.t_s, legs, worlds[world].name.c_str(), worlds[world].seed, driver.leg_time_s(), p.x, p.y,
-                    driver.true_speed_mps(), offroad::to_string(cmd.status));
+                    driver.true_speed_mps(), offroad::to_string(cmd.status), t.kind, t.x, t.y, t.height_m,
+                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y));
       }
       ++status_counts[static_cast<int>(cmd.status)];
       // ---- the digest: commands, trajectory, A* paths ----

@@ -402,3 +402,54 @@ TEST(PlanarFusionMemory, StepsAndReplaysAllocateNothing) {
 }
 
 }  // namespace
+
+// Found by fuzz_planar_fusion: two GPS fixes with R = 0 (a "perfect" position) at the same time,
+// with an odometry reading replayed between them. After the first, the position variances sit at
+// the floor (1e-12); the second's S is then nearly singular, its gain huge, and the rounding of the
+// Joseph products left P indefinite (an eigenvalue of -4.5e-8 next to variances of 1e-12 and
+// covariances of 4e-8). Whatever the filter does with such a fix, the covariance stays positive
+// semi-definite up to rounding at the scale of the prior, and the state finite.
+TEST(PlanarFusionNumerics, RepeatedExactGpsFixesKeepTheCovariancePositiveSemiDefinite) {
+  int rejected = 0, cases = 0;
+  for (const double ox : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+    for (const double oy : {-0.5, -0.25, 0.0, 0.25, 0.5}) {
+      for (int noise = 0; noise < 16; ++noise) {
+        offroad::PlanarFusionParams p;
+        p.gps_gate_chi2 = std::numeric_limits<double>::infinity();
+        p.heading_gate_chi2 = std::numeric_limits<double>::infinity();
+        p.gps_antenna_offset_m = Eigen::Vector2d(ox, oy);
+        p.position_diffusion_m2ps = (noise & 1) ? 0.0 : 1e-4;
+        p.yaw_diffusion_rad2ps = (noise & 2) ? 0.0 : 1e-5;
+        p.accel_noise_mps2 = (noise & 4) ? 0.0 : 0.5;
+        p.yaw_accel_noise_radps2 = (noise & 8) ? 0.0 : 0.5;
+        offroad::PlanarFusion f(p);
+        offroad::PlanarFusion::State x0;
+        x0 << 0.0, 0.0, 0.0, 21.124267578125, 13.311767578125;
+        offroad::PlanarFusion::Covariance P0 = offroad::PlanarFusion::Covariance::Zero();
+        P0.diagonal() << 1.0, 1.0, 1.0, 0.0, 0.0;
+        f.reset(0.0, x0, P0);
+        const Eigen::Matrix2d zero = Eigen::Matrix2d::Zero();
+        const double t = 0.079925537109375;
+        const double prior_scale = 40.0;  // |F|^2 |P| + |Q| over these steps is below this
+        const auto psd = [&](const char* after) {
+          const auto& P = f.covariance();
+          ASSERT_TRUE(P.allFinite()) << after;
+          const double scale = P.cwiseAbs().maxCoeff();
+          const Eigen::SelfAdjointEigenSolver<offroad::PlanarFusion::Covariance> eig(P);
+          EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-9 * std::max(prior_scale, scale))
+              << after << " offset " << ox << "," << oy << " noise " << noise;
+          ASSERT_TRUE(f.state().allFinite()) << after;
+        };
+        f.add_gps(t, Eigen::Vector2d::Zero(), zero);
+        psd("first fix");
+        f.add_odometry(0.0, -0.09423828125, 0.0, Eigen::Matrix2d::Identity() * 1e4);  // late: replayed
+        psd("late odometry");
+        const auto second = f.add_gps(t, Eigen::Vector2d::Zero(), zero);
+        psd("second fix");
+        rejected += second.status == offroad::MeasurementStatus::kRejectedNumerical ? 1 : 0;
+        ++cases;
+      }
+    }
+  }
+  std::printf("[ fusion ] second exact fix rejected as numerically unusable in %d of %d cases\n", rejected, cases);
+}

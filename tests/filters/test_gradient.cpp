@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "offroad/filters/gradient.hpp"
 #include "offroad_test_data.hpp"
@@ -236,6 +238,33 @@ TYPED_TEST(GradientTest, RegionEqualsWholeGridUnknownOutside) {
           ASSERT_EQ(y1(y, x), sentinel);
         }
       }
+    }
+  }
+}
+
+// The AVX-512 build of the float pass (used where the CPU has it) gives the SSE2 build's bits, on
+// whole grids and on regions, with every kind of block: all known, all unknown, mixed, and rows
+// whose blocks start at another alignment (mostly_known_map needs at least 46 x 57 cells).
+TEST(GradientBuilds, Avx512BuildEqualsTheSse2BuildBitForBit) {
+  const unsigned seed = 9001;
+  OFFROAD_PRINT_SEED(seed);
+  GradientParams wide{0.2};
+  GradientParams narrow{0.2};
+  narrow.use_avx512_if_available = false;
+  std::printf("[ gradient ] AVX-512 build: %s\n", Gradient<float>(wide, 8, 8).uses_avx512() ? "used" : "not used");
+  for (const auto& size : {std::pair<int, int>{67, 131}, std::pair<int, int>{50, 200}, std::pair<int, int>{48, 61}}) {
+    const int rows = size.first, cols = size.second;
+    GridArray<float> h = mostly_known_map<float>(rows, cols, seed + static_cast<unsigned>(cols));
+    Gradient<float> a(wide, cols, rows), b(narrow, cols, rows);
+    EXPECT_FALSE(b.uses_avx512());
+    for (const offroad::CellRect r : {offroad::CellRect::all(cols, rows), offroad::CellRect{3, 1, cols - 2, rows - 1},
+                                      offroad::CellRect{17, 0, cols, rows}}) {
+      GridArray<float> s0, x0, y0, s1, x1, y1;
+      s0 = x0 = y0 = s1 = x1 = y1 = GridArray<float>::Zero(rows, cols);
+      EXPECT_EQ(a.compute(h, s0, x0, y0, r), b.compute(h, s1, x1, y1, r));
+      ASSERT_EQ(std::memcmp(s0.data(), s1.data(), sizeof(float) * static_cast<std::size_t>(s0.size())), 0);
+      ASSERT_EQ(std::memcmp(x0.data(), x1.data(), sizeof(float) * static_cast<std::size_t>(x0.size())), 0);
+      ASSERT_EQ(std::memcmp(y0.data(), y1.data(), sizeof(float) * static_cast<std::size_t>(y0.size())), 0);
     }
   }
 }

@@ -51,6 +51,7 @@ enum class MeasurementStatus : std::uint8_t {
   kRejectedGate,            ///< Mahalanobis distance² (NIS) above the chi-square gate: an outlier
   kRejectedNonFinite,       ///< NaN/Inf in the value, its covariance, its timestamp or h(x)
   kRejectedNumerical,       ///< R not a covariance (not PSD), S not positive definite, or the update overflowed
+                            ///< or left P indefinite beyond rounding
   kRejectedTooOld,          ///< PlanarFusion: older than the oldest state in the replay history
   kRejectedFuture,          ///< PlanarFusion: too far ahead of the newest state (a wild timestamp)
   kRejectedNotInitialized,  ///< PlanarFusion: arrived before reset()
@@ -303,6 +304,13 @@ class EKF {
     condition_covariance(P_next);
     // Huge but finite inputs can overflow the gain products: such an update is not committed.
     if (!x_next.allFinite() || !P_next.allFinite()) return count(result, MeasurementStatus::kRejectedNumerical);
+    // The Joseph form is PSD in exact arithmetic only. When S is nearly singular (R = 0 for a
+    // state already known to the variance floor: found by fuzz_planar_fusion, a second GPS fix
+    // with R = 0) the gain is huge and the rounding of its products can leave P indefinite far
+    // beyond the rounding of P itself. Such an update is not committed either.
+    if (!positive_semi_definite(P_next, P_.cwiseAbs().maxCoeff())) {
+      return count(result, MeasurementStatus::kRejectedNumerical);
+    }
     x_ = x_next;
     P_ = P_next;
     return count(result, MeasurementStatus::kAccepted);
@@ -387,6 +395,16 @@ class EKF {
   }
 
   void condition_covariance() { condition_covariance(P_); }
+
+  // True when symmetric P has no eigenvalue below -1e-9 max(|P|, prior_scale): P / |P| + tol I has
+  // a Cholesky factor (scaled first, so that a huge finite P cannot overflow the factorisation).
+  static bool positive_semi_definite(const Covariance& P, Scalar prior_scale) {
+    const Scalar scale = P.cwiseAbs().maxCoeff();
+    if (!(scale > Scalar(0))) return scale == Scalar(0);
+    const Scalar tolerance = Scalar(1e-9) * std::max(Scalar(1), prior_scale / scale);
+    const Eigen::LLT<Covariance> llt(P / scale + tolerance * Covariance::Identity());
+    return llt.info() == Eigen::Success;
+  }
 
   void condition_covariance(Covariance& P) const {
     // Averaging with the transpose makes P exactly symmetric (0.5 (a + b) == 0.5 (b + a)).

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <type_traits>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/simd_dispatch.hpp"
 #include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 
@@ -25,6 +27,10 @@ namespace offroad {
 struct GradientParams {
   /// Cell size in metres: the differences are divided by it.
   double resolution_m = 0.2;
+  /// float grids on x86-64: run the pass in its AVX-512 build when the CPU has AVX-512 (see
+  /// core/simd_dispatch.hpp; the same bits as the SSE2 build). Its 64-byte stores are what makes the
+  /// difference: the pass writes three layers and is bound by memory traffic.
+  bool use_avx512_if_available = true;
 
   void validate() const {
     require(std::isfinite(resolution_m) && resolution_m > 0.0, "resolution_m", "must be finite and > 0");
@@ -54,7 +60,13 @@ class Gradient {
     // Three rolling rows (below, current, above) of zeroed heights and known flags, padded by one
     // unknown cell each side; a fourth all-unknown row stands for the outside of the grid.
     for (auto& b : rows_) b.assign(2 * (w + 2), Scalar(0));
+#if OFFROAD_AVX512_DISPATCH
+    avx512_ = std::is_same_v<Scalar, float> && params_.use_avx512_if_available && detail::cpu_has_avx512();
+#endif
   }
+
+  /// True when compute() runs the AVX-512 build (see GradientParams::use_avx512_if_available).
+  bool uses_avx512() const { return avx512_; }
 
   const GradientParams& params() const { return params_; }
 
@@ -75,6 +87,11 @@ class Gradient {
     resize(grad_y);
     const CellRect r = region.clipped(width_, height_);
     if (r.empty()) return 0;
+#if OFFROAD_AVX512_DISPATCH
+    if constexpr (std::is_same_v<Scalar, float>) {
+      if (avx512_) return compute_avx512(height.data(), slope.data(), grad_x.data(), grad_y.data(), r);
+    }
+#endif
 #if defined(__SSE2__)
     if constexpr (std::is_same_v<Scalar, float>) {
       return compute_sse2(height.data(), slope.data(), grad_x.data(), grad_y.data(), r);
@@ -192,10 +209,86 @@ class Gradient {
     return known;
   }
 
+#if OFFROAD_AVX512_DISPATCH
+  // compute_sse2 with 16 cells per block. Each row's blocks start where the slope output is 64-byte
+  // aligned (the cells before go through cell()), so that every block stores whole cache lines:
+  // with 64-byte stores of full lines this pass measured about twice as fast as with 16-byte ones,
+  // which cannot avoid reading each output line before writing it. Same expressions as the SSE2
+  // fast path, in the same order, so the same bits.
+  OFFROAD_TARGET_AVX512 long compute_avx512(const float* h, float* s, float* gx, float* gy, const CellRect& r) const {
+    OFFROAD_NO_FP_CONTRACT
+    const std::ptrdiff_t stride = width_;
+    const float inv = static_cast<float>(1.0 / params_.resolution_m);
+    const float half = inv * 0.5f;
+    const __m512 vhalf = _mm512_set1_ps(half);
+    const __m512 zero = _mm512_setzero_ps();
+    const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
+    long known = 0;
+    for (int iy = r.y0; iy < r.y1; ++iy) {
+      const float* c = h + iy * stride;
+      const float* b = iy > r.y0 ? c - stride : nullptr;
+      const float* a = iy + 1 < r.y1 ? c + stride : nullptr;
+      float* so = s + iy * stride;
+      float* xo = gx + iy * stride;
+      float* yo = gy + iy * stride;
+      int ix = r.x0;
+      if (b != nullptr && a != nullptr) {
+        known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+        ++ix;
+        while (ix + 16 < r.x1 && (reinterpret_cast<std::uintptr_t>(so + ix) & 63u) != 0) {
+          known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+          ++ix;
+        }
+        unsigned fast = 0;
+        // (The maskz_ forms of sqrt and alignr: GCC 12 warns on the unmasked ones.)
+        // The row's heights come in one load per block, carried in registers: the left and right
+        // neighbours are the block shifted by one lane (alignr) against the previous and next
+        // blocks. Besides saving two loads, no load then reads behind the stores: all layers sit
+        // at the same offset in their pages here, so a load of c[ix - 1] just after the stores at
+        // ix - 16 .. ix - 1 would wait on them (4K aliasing).
+        if (ix + 16 < r.x1) {
+          __m512 prev = _mm512_set1_ps(c[ix - 1]);  // only lane 15 is used
+          __m512 cur = _mm512_loadu_ps(c + ix);
+          for (; ix + 16 < r.x1; ix += 16) {
+            // Only lane 0 of the next block is used here when it is not a whole block.
+            const __m512 next = ix + 32 <= r.x1 ? _mm512_loadu_ps(c + ix + 16) : _mm512_set1_ps(c[ix + 16]);
+            const __m512 left = _mm512_castsi512_ps(
+                _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(cur), _mm512_castps_si512(prev), 15));
+            const __m512 right = _mm512_castsi512_ps(
+                _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(next), _mm512_castps_si512(cur), 1));
+            const __m512 x0 = _mm512_mul_ps(_mm512_sub_ps(right, left), vhalf);
+            const __m512 y0 = _mm512_mul_ps(_mm512_sub_ps(_mm512_loadu_ps(a + ix), _mm512_loadu_ps(b + ix)), vhalf);
+            const __m512 s0 = _mm512_add_ps(_mm512_mul_ps(x0, x0), _mm512_mul_ps(y0, y0));
+            const __m512 t0 = _mm512_add_ps(s0, cur);
+            if (_mm512_cmp_ps_mask(_mm512_sub_ps(t0, t0), zero, _CMP_EQ_OQ) == 0xFFFF) {
+              _mm512_storeu_ps(xo + ix, x0);
+              _mm512_storeu_ps(yo + ix, y0);
+              _mm512_storeu_ps(so + ix, _mm512_maskz_sqrt_ps(0xFFFF, s0));
+              fast += 16;
+            } else if (_mm512_cmp_ps_mask(_mm512_sub_ps(cur, cur), zero, _CMP_EQ_OQ) == 0) {
+              _mm512_storeu_ps(xo + ix, nan);
+              _mm512_storeu_ps(yo + ix, nan);
+              _mm512_storeu_ps(so + ix, nan);
+            } else {
+              for (int q = 0; q < 16; ++q) known += cell(c, b, a, ix + q, r, inv, half, so, xo, yo);
+            }
+            prev = cur;
+            cur = next;
+          }
+        }
+        known += static_cast<long>(fast);
+      }
+      for (; ix < r.x1; ++ix) known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+    }
+    return known;
+  }
+#endif
+
   // One cell by the documented rule (b / a: the rows below / above, null outside the region).
   static long cell(const float* c, const float* b, const float* a, int ix, const CellRect& r, float inv, float half,
                    float* so, float* xo, float* yo) {
-    const auto finite = [](float v) { return (v - v) == 0.0f; };
+    OFFROAD_NO_FP_CONTRACT  // inlined into compute_avx512 too
+        const auto finite = [](float v) { return (v - v) == 0.0f; };
     const float h0 = c[ix];
     if (!finite(h0)) {
       so[ix] = xo[ix] = yo[ix] = std::numeric_limits<float>::quiet_NaN();
@@ -266,6 +359,7 @@ class Gradient {
   }
 
   GradientParams params_;
+  bool avx512_ = false;
   int width_;
   int height_;
   std::vector<Scalar> rows_[4];
