@@ -275,13 +275,22 @@ int main(int argc, char** argv) {
         const offroad::Pose2d p = driver.true_pose();
         const offroad::Pose2d e = pipeline.fusion().pose();
         const Touched t = touched(worlds[world].world, driver.vehicle());
+        // What the map said at the obstacle's centre (pipeline frame): observed by a scan of the
+        // ring, and its cost.
+        const Eigen::Vector2d at = driver.placement().point(Eigen::Vector2d(t.x, t.y));
+        const offroad::GridGeometry& g = pipeline.mapper().geometry();
+        const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
+        const bool inside = g.contains(cell.x(), cell.y());
+        const float certainty = inside ? pipeline.mapper().fused().certainty(cell.y(), cell.x()) : 0.0f;
+        const float cost = inside ? pipeline.mapper().cost()(cell.y(), cell.x()) : 0.0f;
         std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
                     " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
                     "status=%s obstacle=%s obstacle_x=%.2f obstacle_y=%.2f obstacle_height_m=%.2f clearance_m=%.3f "
-                    "estimate_error_m=%.2f\n",
+                    "estimate_error_m=%.2f map_certainty=%.2f map_cost=%g\n",
                     c.t_s, legs, worlds[world].name.c_str(), worlds[world].seed, driver.leg_time_s(), p.x, p.y,
                     driver.true_speed_mps(), offroad::to_string(cmd.status), t.kind, t.x, t.y, t.height_m,
-                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y));
+                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(certainty),
+                    static_cast<double>(cost));
       }
       ++status_counts[static_cast<int>(cmd.status)];
       // ---- the digest: commands, trajectory, A* paths ----

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -406,6 +407,60 @@ TYPED_TEST(NormalizedConvolutionTest, LargeRadiusMatchesDirect2DReference) {
     }
   }
   EXPECT_GT(compared, rows * cols / 2);
+}
+
+// The AVX-512 build of the float sweep (used where the CPU has it) gives the SSE2 build's bits
+// and counts: radii with compile-time taps (1..5) and the runtime-radius path (7), widths that
+// leave 16-, 8- and 1-cell tails, NaN / Inf heights, NaN and partial certainties, support regions.
+TEST(NormalizedConvolutionBuilds, Avx512BuildEqualsTheSse2BuildBitForBit) {
+  const unsigned seed = 4711;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::printf("[ fill ] AVX-512 build: %s\n",
+              NormalizedConvolution<float>(NormalizedConvolutionParams{}, 8, 8).uses_avx512() ? "used" : "not used");
+  for (const int radius : {1, 2, 3, 5, 7}) {
+    for (const int cols : {61, 96, 131}) {
+      const int rows = 45;
+      NormalizedConvolutionParams wide;
+      wide.radius_cells = radius;
+      wide.sigma_cells = 0.5 + 0.4 * radius;
+      wide.observed_min_certainty = radius % 2 == 0 ? 0.5 : 0.0;
+      NormalizedConvolutionParams narrow = wide;
+      narrow.use_avx512_if_available = false;
+      NormalizedConvolution<float> a(wide, cols, rows), b(narrow, cols, rows);
+      EXPECT_FALSE(b.uses_avx512());
+      GridArray<float> h(rows, cols), c(rows, cols);
+      for (int y = 0; y < rows; ++y) {
+        for (int x = 0; x < cols; ++x) {
+          h(y, x) = static_cast<float>(6.0 * uni(rng) - 3.0);
+          const double u = uni(rng);
+          c(y, x) = u < 0.35 ? 0.0f : u < 0.7 ? 1.0f : static_cast<float>(uni(rng));
+          const double bad = uni(rng);
+          if (bad < 0.02) h(y, x) = std::numeric_limits<float>::quiet_NaN();
+          if (bad > 0.98) h(y, x) = std::numeric_limits<float>::infinity();
+          if (bad > 0.49 && bad < 0.5) c(y, x) = std::numeric_limits<float>::quiet_NaN();
+        }
+      }
+      for (const offroad::CellRect support :
+           {offroad::CellRect::all(cols, rows), offroad::CellRect{5, 3, cols - 9, rows - 2}}) {
+        GridArray<float> h0, c0, h1, c1;
+        const auto s0 = a.apply(h, c, h0, c0, support);
+        const auto s1 = b.apply(h, c, h1, c1, support);
+        EXPECT_EQ(s0.observed, s1.observed);
+        EXPECT_EQ(s0.filled, s1.filled);
+        EXPECT_EQ(s0.unknown, s1.unknown);
+        EXPECT_EQ(s0.invalid, s1.invalid);
+        const offroad::CellRect out = a.output_region(support);
+        for (int y = out.y0; y < out.y1; ++y) {
+          for (int x = out.x0; x < out.x1; ++x) {
+            ASSERT_TRUE(same_bits(h0(y, x), h1(y, x))) << radius << " " << cols << " " << y << "," << x;
+            ASSERT_TRUE(same_bits(c0(y, x), c1(y, x))) << radius << " " << cols << " " << y << "," << x;
+          }
+        }
+      }
+    }
+  }
 }
 
 TEST(NormalizedConvolutionParams, ValidateNamesTheField) {

@@ -16,6 +16,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/simd_dispatch.hpp"
 #include "offroad/filters/cell_rect.hpp"
 #include "offroad/filters/detail/bit_select.hpp"
 
@@ -42,6 +43,10 @@ struct NormalizedConvolutionParams {
   /// cell with data is kept and only unknown cells are filled; 0.999 keeps only cells with
   /// certainty 1 and replaces partially certain ones by the convolution. In [0, 1).
   double observed_min_certainty = 0.0;
+  /// float grids on x86-64: run the two convolutions in their AVX-512 build when the CPU has
+  /// AVX-512 (see core/simd_dispatch.hpp; the same operations in the same order, so the same bits as
+  /// the SSE2 build). The sweep is bound by arithmetic, so 16 lanes instead of 4 pay off here.
+  bool use_avx512_if_available = true;
 
   void validate() const {
     require(std::isfinite(sigma_cells) && sigma_cells > 0.0, "sigma_cells", "must be finite and > 0");
@@ -91,6 +96,9 @@ class NormalizedConvolution {
       : params_(params), width_(width), height_(height) {
     params_.validate();
     require(width > 0 && height > 0, "width/height", "must be > 0");
+#if OFFROAD_AVX512_DISPATCH
+    avx512_ = std::is_same_v<Scalar, float> && params_.use_avx512_if_available && detail::cpu_has_avx512();
+#endif
     const int r = params_.radius_cells;
     const auto w = static_cast<std::size_t>(width);
     const auto ur = static_cast<std::size_t>(r);
@@ -146,6 +154,9 @@ class NormalizedConvolution {
     prepare_outputs(height, certainty, height_filled, certainty_filled);
     return run(height, certainty, height_filled, certainty_filled, output_region(support));
   }
+
+  /// True when apply() runs the AVX-512 build (see NormalizedConvolutionParams::use_avx512_if_available).
+  bool uses_avx512() const { return avx512_; }
 
   /// The cells apply(..., support) writes: `support` grown by radius_cells, clipped to the grid.
   CellRect output_region(const CellRect& support) const { return support.grown(params_.radius_cells, width_, height_); }
@@ -254,6 +265,11 @@ class NormalizedConvolution {
     const int r = R > 0 ? R : params_.radius_cells;
     const Scalar* g = taps_.data();
     std::ptrdiff_t x0 = 0;
+#if OFFROAD_AVX512_DISPATCH
+    if constexpr (std::is_same_v<Scalar, float>) {
+      if (avx512_) x0 = convolve_row_avx512<R>(pc, pch, oc, och, w);
+    }
+#endif
 #if defined(__SSE2__)
     if constexpr (std::is_same_v<Scalar, float>) {
       // Blocks of 8 cells per layer with the sums in registers across the taps; with R known the
@@ -317,6 +333,11 @@ class NormalizedConvolution {
     const Scalar* const* rch = rows_ch_.data() + r;
     const Scalar scale = centre_squared_;
     std::ptrdiff_t x0 = 0;
+#if OFFROAD_AVX512_DISPATCH
+    if constexpr (std::is_same_v<Scalar, float>) {
+      if (avx512_) x0 = column_and_finish_avx512<R>(pc, h_row, min_support, observed_min, ho, co, w, observed, filled);
+    }
+#endif
 #if defined(__SSE2__)
     if constexpr (std::is_same_v<Scalar, float>) {
       const __m128 vmin = _mm_set1_ps(min_support);
@@ -427,6 +448,95 @@ class NormalizedConvolution {
     filled += row_filled;
   }
 
+#if OFFROAD_AVX512_DISPATCH
+  // convolve_row's blocks, 16 cells per layer; returns where the SSE2 / scalar code goes on.
+  template <int R>
+  OFFROAD_TARGET_AVX512 std::ptrdiff_t convolve_row_avx512(const float* OFFROAD_RESTRICT pc,
+                                                           const float* OFFROAD_RESTRICT pch,
+                                                           float* OFFROAD_RESTRICT oc, float* OFFROAD_RESTRICT och,
+                                                           std::ptrdiff_t w) const {
+    OFFROAD_NO_FP_CONTRACT
+    const int r = R > 0 ? R : params_.radius_cells;
+    const float* g = taps_.data();
+    __m512 gv[kTaps<R>];
+    if constexpr (R > 0) {
+      for (int k = 1; k <= R; ++k) gv[k] = _mm512_set1_ps(g[k]);
+    }
+    std::ptrdiff_t x0 = 0;
+    for (; x0 + 16 <= w; x0 += 16) {
+      __m512 c0 = _mm512_loadu_ps(pc + x0);
+      __m512 h0 = _mm512_loadu_ps(pch + x0);
+      for (int k = 1; k <= r; ++k) {
+        const __m512 gk = R > 0 ? gv[k] : _mm512_set1_ps(g[k]);
+        c0 = _mm512_add_ps(
+            c0, _mm512_mul_ps(gk, _mm512_add_ps(_mm512_loadu_ps(pc + x0 - k), _mm512_loadu_ps(pc + x0 + k))));
+        h0 = _mm512_add_ps(
+            h0, _mm512_mul_ps(gk, _mm512_add_ps(_mm512_loadu_ps(pch + x0 - k), _mm512_loadu_ps(pch + x0 + k))));
+      }
+      _mm512_storeu_ps(oc + x0, c0);
+      _mm512_storeu_ps(och + x0, h0);
+    }
+    return x0;
+  }
+
+  // column_and_finish's blocks, 16 cells, with finish4's rule as mask blends (bitwise selects, so
+  // the same bits); returns where the SSE2 / scalar code goes on.
+  template <int R>
+  OFFROAD_TARGET_AVX512 std::ptrdiff_t column_and_finish_avx512(const float* OFFROAD_RESTRICT pc, const float* h_row,
+                                                                float min_support, float observed_min, float* ho,
+                                                                float* co, std::ptrdiff_t w, unsigned long& observed,
+                                                                unsigned long& filled) const {
+    OFFROAD_NO_FP_CONTRACT
+    const int r = R > 0 ? R : params_.radius_cells;
+    const float* g = taps_.data();
+    const float* const* rc = rows_c_.data() + r;
+    const float* const* rch = rows_ch_.data() + r;
+    const __m512 vmin = _mm512_set1_ps(min_support);
+    const __m512 vobs = _mm512_set1_ps(observed_min);
+    const __m512 vscale = _mm512_set1_ps(centre_squared_);
+    const __m512 vnan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
+    const float* lc[kRows<R>];
+    const float* lch[kRows<R>];
+    __m512 gv[kTaps<R>];
+    if constexpr (R > 0) {
+      for (int k = -R; k <= R; ++k) {
+        lc[k + R] = rc[k];
+        lch[k + R] = rch[k];
+      }
+      for (int k = 1; k <= R; ++k) gv[k] = _mm512_set1_ps(g[k]);
+    }
+    unsigned n_obs = 0, n_fill = 0;
+    std::ptrdiff_t x0 = 0;
+    for (; x0 + 16 <= w; x0 += 16) {
+      __m512 s0 = _mm512_loadu_ps((R > 0 ? lc[R] : rc[0]) + x0);
+      __m512 v0 = _mm512_loadu_ps((R > 0 ? lch[R] : rch[0]) + x0);
+      for (int k = 1; k <= r; ++k) {
+        const __m512 gk = R > 0 ? gv[k] : _mm512_set1_ps(g[k]);
+        const float* am = (R > 0 ? lc[R - k] : rc[-k]) + x0;
+        const float* ap = (R > 0 ? lc[R + k] : rc[k]) + x0;
+        const float* bm = (R > 0 ? lch[R - k] : rch[-k]) + x0;
+        const float* bp = (R > 0 ? lch[R + k] : rch[k]) + x0;
+        s0 = _mm512_add_ps(s0, _mm512_mul_ps(gk, _mm512_add_ps(_mm512_loadu_ps(am), _mm512_loadu_ps(ap))));
+        v0 = _mm512_add_ps(v0, _mm512_mul_ps(gk, _mm512_add_ps(_mm512_loadu_ps(bm), _mm512_loadu_ps(bp))));
+      }
+      const __m512 weight = _mm512_loadu_ps(pc + x0);
+      const __m512 h = _mm512_loadu_ps(h_row + x0);
+      const __m512 support = _mm512_mul_ps(s0, vscale);
+      const __mmask16 obs = _mm512_cmp_ps_mask(weight, vobs, _CMP_GT_OQ);
+      const __mmask16 supported = _mm512_cmp_ps_mask(support, vmin, _CMP_GE_OQ);
+      const __mmask16 fill = static_cast<__mmask16>(~obs & supported);
+      const __m512 fh = _mm512_mask_div_ps(vnan, supported, v0, s0);
+      _mm512_storeu_ps(ho + x0, _mm512_mask_blend_ps(obs, fh, h));
+      _mm512_storeu_ps(co + x0, _mm512_mask_blend_ps(obs, _mm512_maskz_mov_ps(fill, support), weight));
+      n_obs += static_cast<unsigned>(__builtin_popcount(static_cast<unsigned>(obs)));
+      n_fill += static_cast<unsigned>(__builtin_popcount(static_cast<unsigned>(fill)));
+    }
+    observed += n_obs;
+    filled += n_fill;
+    return x0;
+  }
+#endif
+
 #if defined(__SSE2__)
   // The output rule for 4 cells from their column sums S' (s) and (G' * ch) (v).
   static void finish4(__m128 s, __m128 v, __m128 weight, __m128 h, __m128 vmin, __m128 vobs, __m128 vscale, __m128 vnan,
@@ -490,6 +600,7 @@ class NormalizedConvolution {
   }
 
   NormalizedConvolutionParams params_;
+  bool avx512_ = false;
   int width_;
   int height_;
   std::vector<Scalar> kernel_;
