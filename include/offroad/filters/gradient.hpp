@@ -149,7 +149,6 @@ class Gradient {
   // path where both apply (same expressions; no FMA contraction without -march). At 512 x 512 the
   // pass is bound by memory traffic (1 MB read, 3 MB written, beyond L2), not by these operations.
   long compute_sse2(const float* h, float* s, float* gx, float* gy, const CellRect& r) const {
-    const std::ptrdiff_t stride = width_;
     const float inv = static_cast<float>(1.0 / params_.resolution_m);
     const float half = inv * 0.5f;
     const __m128 vhalf = _mm_set1_ps(half);
@@ -157,12 +156,9 @@ class Gradient {
     const __m128 nan = _mm_set1_ps(std::numeric_limits<float>::quiet_NaN());
     long known = 0;
     for (int iy = r.y0; iy < r.y1; ++iy) {
-      const float* c = h + iy * stride;
-      const float* b = iy > r.y0 ? c - stride : nullptr;
-      const float* a = iy + 1 < r.y1 ? c + stride : nullptr;
-      float* so = s + iy * stride;
-      float* xo = gx + iy * stride;
-      float* yo = gy + iy * stride;
+      const RowPointers p = row_pointers(h, s, gx, gy, r, iy);
+      const float *c = p.c, *b = p.b, *a = p.a;
+      float *so = p.so, *xo = p.xo, *yo = p.yo;
       int ix = r.x0;
       if (b != nullptr && a != nullptr) {
         known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
@@ -217,7 +213,6 @@ class Gradient {
   // fast path, in the same order, so the same bits.
   OFFROAD_TARGET_AVX512 long compute_avx512(const float* h, float* s, float* gx, float* gy, const CellRect& r) const {
     OFFROAD_NO_FP_CONTRACT
-    const std::ptrdiff_t stride = width_;
     const float inv = static_cast<float>(1.0 / params_.resolution_m);
     const float half = inv * 0.5f;
     const __m512 vhalf = _mm512_set1_ps(half);
@@ -225,12 +220,9 @@ class Gradient {
     const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
     long known = 0;
     for (int iy = r.y0; iy < r.y1; ++iy) {
-      const float* c = h + iy * stride;
-      const float* b = iy > r.y0 ? c - stride : nullptr;
-      const float* a = iy + 1 < r.y1 ? c + stride : nullptr;
-      float* so = s + iy * stride;
-      float* xo = gx + iy * stride;
-      float* yo = gy + iy * stride;
+      const RowPointers p = row_pointers(h, s, gx, gy, r, iy);
+      const float *c = p.c, *b = p.b, *a = p.a;
+      float *so = p.so, *xo = p.xo, *yo = p.yo;
       int ix = r.x0;
       if (b != nullptr && a != nullptr) {
         known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
@@ -283,6 +275,18 @@ class Gradient {
     return known;
   }
 #endif
+
+  // Row iy of the height layer (c), the rows below and above it (b, a; null outside the region)
+  // and of the three outputs.
+  struct RowPointers {
+    const float *c, *b, *a;
+    float *so, *xo, *yo;
+  };
+  RowPointers row_pointers(const float* h, float* s, float* gx, float* gy, const CellRect& r, int iy) const {
+    const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(iy) * width_;
+    const float* c = h + at;
+    return {c, iy > r.y0 ? c - width_ : nullptr, iy + 1 < r.y1 ? c + width_ : nullptr, s + at, gx + at, gy + at};
+  }
 
   // One cell by the documented rule (b / a: the rows below / above, null outside the region).
   static long cell(const float* c, const float* b, const float* a, int ix, const CellRect& r, float inv, float half,

@@ -132,6 +132,18 @@ constexpr LeftPackTable make_left_pack_table() {
 }
 inline constexpr LeftPackTable kLeftPack = make_left_pack_table();
 
+/// The scalar end of the left packs below: pairs k .. count - 1, kept ones appended at `out`.
+inline int left_pack_tail(std::int32_t* cells, float* z, int k, int count, int out, std::int32_t limit) {
+  for (; k < count; ++k) {
+    const std::int32_t c = cells[k];
+    const float h = z[k];
+    cells[out] = c;
+    z[out] = h;
+    out += static_cast<int>(c < limit);
+  }
+  return out;
+}
+
 /// Keeps, in order and in place, the (cell, z) pairs with cell < limit (the points used; the
 /// discard cells are >= limit). Returns how many were kept.
 __attribute__((target("avx2"))) inline int left_pack_avx2(std::int32_t* cells, float* z, int count,
@@ -149,14 +161,7 @@ __attribute__((target("avx2"))) inline int left_pack_avx2(std::int32_t* cells, f
     _mm256_storeu_ps(z + out, _mm256_permutevar8x32_ps(h, lanes));
     out += kLeftPack.count[m];
   }
-  for (; k < count; ++k) {
-    const std::int32_t c = cells[k];
-    const float h = z[k];
-    cells[out] = c;
-    z[out] = h;
-    out += static_cast<int>(c < limit);
-  }
-  return out;
+  return left_pack_tail(cells, z, k, count, out, limit);
 }
 
 /// left_pack_avx2 with AVX-512: vpcompressd keeps the lanes of the mask in order.
@@ -174,14 +179,7 @@ __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) inline int left_pa
     _mm512_storeu_ps(z + out, _mm512_maskz_compress_ps(m, h));
     out += __builtin_popcount(static_cast<unsigned>(m));
   }
-  for (; k < count; ++k) {
-    const std::int32_t c = cells[k];
-    const float h = z[k];
-    cells[out] = c;
-    z[out] = h;
-    out += static_cast<int>(c < limit);
-  }
-  return out;
+  return left_pack_tail(cells, z, k, count, out, limit);
 }
 #endif
 
