@@ -16,6 +16,8 @@ import sys
 GOALS = {
     "ScanInsert/vlp32c_60k": ("<= 0.2 ms", 0.2e6),
     "ScanInsert/rellis_vlp32c": ("<= 0.15 ms", 0.15e6),
+    "ScanInsert/vlp32c_60k/avx2_build": ("(A/B: the AVX2 build)", None),
+    "ScanInsert/vlp32c_60k/sse2_build": ("(A/B: the SSE2 build)", None),
     "RingFuse/n:1": ("(reference for n:10)", None),
     "RingFuse/n:10": ("<= 0.6 ms, <= 1.3x n:1", 0.6e6),
     "Recenter/1m": ("<= 30 us", 30e3),
