@@ -26,6 +26,7 @@
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/point_access.hpp"
+#include "offroad/core/simd_dispatch.hpp"
 #include "offroad/grid/grid_index.hpp"
 #include "offroad/grid/scan_layers.hpp"
 
@@ -195,9 +196,9 @@ class ScanRasterizer {
   explicit ScanRasterizer(const ScanRasterizerParams& params = {}) : params_((params.validate(), params)) {
 #if OFFROAD_SCAN_AVX2_DISPATCH
     avx2_ = params_.use_avx2_if_available && __builtin_cpu_supports("avx2");
-    avx512_ = avx2_ && params_.use_avx512_if_available && __builtin_cpu_supports("avx512f") &&
-              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
-              __builtin_cpu_supports("avx512dq");
+#if OFFROAD_AVX512_DISPATCH
+    avx512_ = avx2_ && params_.use_avx512_if_available && detail::cpu_has_avx512();
+#endif
 #endif
   }
 
