@@ -65,6 +65,19 @@ OFFROAD_FUZZ_REFERENCE void check_covariance(const PlanarFusion::Covariance& P, 
   OFFROAD_FUZZ_CHECK(llt.info() == Eigen::Success, "covariance not positive semi-definite");
 }
 
+/// A bound on the rounding scale of predicting `f` over `span` seconds: 5 |F|² |P| + |Q| (the
+/// rounding scale of F P Fᵀ is |F|² |P|, not |F P Fᵀ|, and F stretches a direction in which P is
+/// indefinite within rounding as much as any other); 0 for a span that is not positive and finite.
+OFFROAD_FUZZ_REFERENCE double prediction_scale(const PlanarFusion& f, double span) {
+  if (!std::isfinite(span) || !(span > 0.0)) return 0.0;
+  PlanarFusion::Covariance F;
+  f.filter().transition_jacobian(f.state(), offroad::PlanarModel::Control(), span, F);
+  PlanarFusion::Covariance Q;
+  f.filter().model().process_noise(f.state(), offroad::PlanarModel::Control(), span, Q);
+  const double norm = F.cwiseAbs().rowwise().sum().maxCoeff();
+  return 5.0 * norm * norm * f.covariance().cwiseAbs().maxCoeff() + Q.cwiseAbs().maxCoeff();
+}
+
 OFFROAD_FUZZ_REFERENCE double oldest_time(const PlanarFusion& f) {
   return f.history_size() > 0 ? f.history_time(0) : f.time();
 }
@@ -149,18 +162,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     const Snapshot before(fusion);
     if (std::isfinite(t)) {
-      // The rounding scale of F P Fᵀ is |F|² |P|, not |F P Fᵀ|: bound it for the longest step
-      // this call may integrate (to t, or a replay over the whole history).
+      // Bound the rounding scale for the longest step this call may integrate (to t, or a replay
+      // over the whole history).
       const double span = std::max(std::abs(t - fusion.time()), fusion.time() - oldest_time(fusion));
-      if (std::isfinite(span) && span > 0.0) {
-        PlanarFusion::Covariance F;
-        fusion.filter().transition_jacobian(fusion.state(), offroad::PlanarModel::Control(), span, F);
-        PlanarFusion::Covariance Q;
-        fusion.filter().model().process_noise(fusion.state(), offroad::PlanarModel::Control(), span, Q);
-        const double f = F.cwiseAbs().rowwise().sum().maxCoeff();
-        scale_seen =
-            std::max(scale_seen, 5.0 * f * f * fusion.covariance().cwiseAbs().maxCoeff() + Q.cwiseAbs().maxCoeff());
-      }
+      scale_seen = std::max(scale_seen, prediction_scale(fusion, span));
     }
     const double time_before = fusion.time();
     const double oldest = oldest_time(fusion);
@@ -254,9 +259,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     OFFROAD_FUZZ_CHECK(fusion.rejected() == total - accepted, "rejected() != calls - accepted");
     if ((op & 0x20u) != 0) {
-      const offroad::PlanarEstimate e = fusion.predicted(fusion.time() + in.real(2.0));
+      const double ahead = fusion.time() + in.real(2.0);
+      const offroad::PlanarEstimate e = fusion.predicted(ahead);
       OFFROAD_FUZZ_CHECK(e.x.allFinite(), "predicted state not finite");
-      check_covariance(e.P, do_reset ? floor : 0.0, scale_seen, plausible);
+      // The prediction's own rounding scale (its span may be raw bits), not only the stream's: a P
+      // indefinite within rounding, predicted far ahead, is stretched along with everything else.
+      const double predicted_scale = std::max(scale_seen, prediction_scale(fusion, ahead - fusion.time()));
+      check_covariance(e.P, do_reset ? floor : 0.0, predicted_scale, plausible);
       OFFROAD_FUZZ_CHECK(fusion.base_pose().matrix().allFinite(), "base pose not finite");
     }
   }
