@@ -2,7 +2,7 @@
 // after world, and checks that nothing degrades.
 //
 //   offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] [--azimuth-step-deg 0.2]
-//                [--warmup-minutes 1] [--leg-time-limit-s 120]
+//                [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE]
 //
 // Worlds: the four scenarios (cones, trail, forest, hills) for two seeds, built once; the vehicle
 // drives to each world's goal, stops, and drives on into the next world, which is placed so that
@@ -40,6 +40,7 @@
 #include <unistd.h>
 
 #include "common/closed_loop_driver.hpp"
+#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
 #include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_alloc_counter.hpp"
@@ -63,12 +64,13 @@ struct Args {
   double azimuth_step_deg = offroad::hardware::kVlp32c.azimuth_step_deg;
   double warmup_minutes = 1.0;
   double leg_time_limit_s = 120.0;
+  std::string params_file;  ///< a Warthog parameter file (docs/params.md) on top of the preset
 };
 
 int usage(const std::string& problem) {
   std::fprintf(stderr,
                "offroad_soak: %s\nusage: offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] "
-               "[--azimuth-step-deg 0.2] [--warmup-minutes 1] [--leg-time-limit-s 120]\n",
+               "[--azimuth-step-deg 0.2] [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE]\n",
                problem.c_str());
   return 2;
 }
@@ -95,6 +97,9 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
         a.warmup_minutes = std::stod(v, &used);
       } else if (k == "--leg-time-limit-s") {
         a.leg_time_limit_s = std::stod(v, &used);
+      } else if (k == "--params") {
+        a.params_file = v;
+        used = v.size();
       } else {
         problem = "unknown option " + k;
         return false;
@@ -212,7 +217,9 @@ int main(int argc, char** argv) {
                 args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds.size(), warmup_s);
     std::fflush(stdout);
 
-    WarthogVlp32cPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(args.speed_mps));
+    offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
+    if (!args.params_file.empty()) params = offroad::read_warthog_vlp32c_params(args.params_file, params);
+    WarthogVlp32cPipeline pipeline(params);
     offroad::examples::ClosedLoopDriverOptions options;
     options.lidar.azimuth_step_deg = args.azimuth_step_deg;
     options.lidar.seed = args.seed + 1000;
@@ -241,6 +248,7 @@ int main(int argc, char** argv) {
     ++legs;
     Phase phase = Phase::kDriving;
     double phase_t0 = 0.0;
+    std::int64_t last_old_world_scan = -1;  // newest scan index when the vehicle entered the current world
     double next_report_s = 60.0;
     int minute = 0;
     long minute_nan = 0, minute_allocs = 0;
@@ -322,15 +330,22 @@ int main(int argc, char** argv) {
             driver.enter(worlds[world], args.seed + static_cast<std::uint64_t>(legs));
             phase = Phase::kFlushing;
             phase_t0 = t;
+            last_old_world_scan = pipeline.mapper().ring().newest_scan();
           }
           break;
-        case Phase::kFlushing:  // the old goal (arrived) while the old world leaves the ring of scans
-          if (t - phase_t0 >= 1.2) {
+        case Phase::kFlushing: {  // the old goal (arrived) while the old world leaves the ring of scans
+          // A standing vehicle pushes a scan only every max_replacements + 1 scans (the others
+          // replace the newest), so the ring is flushed when its oldest scan is newer than the
+          // last one of the old world, not after a fixed time (20 s at most).
+          const offroad::CircularMapBuffer& ring = pipeline.mapper().ring();
+          const bool flushed = ring.newest_scan() - ring.scans_held() + 1 > last_old_world_scan;
+          if ((flushed && t - phase_t0 >= 1.2) || t - phase_t0 >= 20.0) {
             driver.set_goal_in_scenario(worlds[world].goal_m);
             ++legs;
             phase = Phase::kDriving;
           }
           break;
+        }
       }
 
       if (!warm && t >= warmup_s - 1e-9) {

@@ -99,8 +99,13 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
   const auto& vp = options.vehicle;
 
   PlanarFusion& fusion = pipeline.fusion();
+  // With a GPS bias modelled, the position starts from the first fix (true start + bias), as on a
+  // robot: starting from the true position would make the estimate drift by the bias in the first
+  // seconds, against the map it is building. With white GPS noise, from the true start.
+  const Eigen::Vector2d first_fix = vp.gps_bias_stddev_m > 0.0 ? car.measurements().gps.position_m
+                                                               : Eigen::Vector2d(scenario.start.x, scenario.start.y);
   PlanarModel::State x0;
-  x0 << scenario.start.x, scenario.start.y, scenario.start.yaw, 0.0, 0.0;
+  x0 << first_fix.x(), first_fix.y(), scenario.start.yaw, 0.0, 0.0;
   PlanarModel::Covariance p0 = PlanarModel::Covariance::Zero();
   p0.diagonal() << 0.3 * 0.3, 0.3 * 0.3, 0.02 * 0.02, 0.01, 0.01;
   fusion.reset(0.0, x0, p0);
@@ -122,7 +127,8 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
     fusion.add_attitude(m.imu.time_s, m.imu.roll_rad, m.imu.pitch_rad);
     fusion.add_heading(m.heading.time_s, m.heading.yaw_rad, vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
     if (m.has_gps) {
-      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m + 1e-6;
+      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m +
+                       vp.gps_bias_stddev_m * vp.gps_bias_stddev_m + 1e-6;  // the receiver's total sigma
       fusion.add_gps(m.gps.time_s, m.gps.position_m, Eigen::Matrix2d::Identity() * g);
     }
   };

@@ -94,8 +94,12 @@ class ClosedLoopDriver {
     if (!car_) {
       placement_ = PlanarPlacement{};
       car_.emplace(scenario.world, scenario.start, vp);
+      // From the first GPS fix when a bias is modelled (see closed_loop.hpp).
+      const Eigen::Vector2d first_fix = vp.gps_bias_stddev_m > 0.0
+                                            ? car_->measurements().gps.position_m
+                                            : Eigen::Vector2d(scenario.start.x, scenario.start.y);
       PlanarModel::State x0;
-      x0 << scenario.start.x, scenario.start.y, scenario.start.yaw, 0.0, 0.0;
+      x0 << first_fix.x(), first_fix.y(), scenario.start.yaw, 0.0, 0.0;
       PlanarModel::Covariance p0 = PlanarModel::Covariance::Zero();
       p0.diagonal() << 0.3 * 0.3, 0.3 * 0.3, 0.02 * 0.02, 0.01, 0.01;
       counted([&] { pipeline_.fusion().reset(time_s(), x0, p0); });
@@ -104,8 +108,12 @@ class ClosedLoopDriver {
       const double here_z = true_z();
       collisions_before_ += car_->collisions();
       distance_before_ += car_->distance_travelled_m();
+      // The receiver's bias in the pipeline's frame carries over: a new world under the vehicle
+      // does not make its GPS jump.
+      const Eigen::Vector2d bias = Eigen::Rotation2Dd(placement_.yaw) * car_->gps_bias();
       car_.emplace(scenario.world, scenario.start, vp);
       placement_.yaw = wrap_angle(here.yaw - scenario.start.yaw);
+      car_->set_gps_bias(Eigen::Rotation2Dd(-placement_.yaw) * bias);
       const double c = std::cos(placement_.yaw), s = std::sin(placement_.yaw);
       placement_.x = here.x - (c * scenario.start.x - s * scenario.start.y);
       placement_.y = here.y - (s * scenario.start.x + c * scenario.start.y);
@@ -209,7 +217,8 @@ class ClosedLoopDriver {
     fusion.add_heading(leg_t0_ + m.heading.time_s, wrap_angle(m.heading.yaw_rad + placement_.yaw),
                        vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
     if (m.has_gps) {
-      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m + 1e-6;
+      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m +
+                       vp.gps_bias_stddev_m * vp.gps_bias_stddev_m + 1e-6;  // the receiver's total sigma
       fusion.add_gps(leg_t0_ + m.gps.time_s, placement_.point(m.gps.position_m), Eigen::Matrix2d::Identity() * g);
     }
   }

@@ -258,6 +258,12 @@ TEST(InvalidParameters, EveryComponentNamesTheFieldAtConstruction) {
       "robot_radius_m", [](auto& p) { p.cost_map.inflation.robot_radius_m = -1.0; }, mapper);
   expect_field<TerrainMapperParams>(
       "obstacle_fraction", [](auto& p) { p.obstacle_fraction = 1.0f; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "rise_edge_m", [](auto& p) { p.rise_edge_m = 0.0f; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "min_push_distance_m", [](auto& p) { p.min_push_distance_m = -0.1; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "max_replacements", [](auto& p) { p.max_replacements = 0; }, mapper);
 
   using offroad::NormalizedConvolutionParams;
   const auto fill = [](const NormalizedConvolutionParams& p) { offroad::NormalizedConvolution<float> f(p, 8, 8); };

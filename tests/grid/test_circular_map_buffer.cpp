@@ -56,6 +56,13 @@ class NaiveFusion {
   std::int64_t ox() const { return ox_; }
   std::int64_t oy() const { return oy_; }
 
+  /// The newest scan's place taken by `scan` (a push when there is none).
+  void replace_newest(const ScanLayers& scan) {
+    if (scans_.empty()) return push(scan);
+    scans_.pop_front();
+    push(scan);
+  }
+
   void push(const ScanLayers& scan) {
     std::unordered_map<std::int64_t, NaiveCell> cells;
     const auto& r = scan.roi();
@@ -200,6 +207,62 @@ TEST(CircularMapBuffer, MatchesNaiveFusionWithMovesClearsAndRebases) {
       naive.push(scan);
       compare(buffer, naive, result);
     }
+    EXPECT_LT(result.max_height_error, 1e-5) << "size " << cfg.size << " n " << cfg.scans;
+    EXPECT_LT(result.certainty_error, 1e-6);
+    EXPECT_GT(result.observed, 1000u);
+  }
+}
+
+// replace_newest() mixed with push(), ROI moves (some longer than the map), rebases and clears:
+// the fused layers equal the naive fusion of the scans kept, the replaced one gone. A scan that
+// replaces the newest lands in storage cells whose previous occupant an ROI move just cleared,
+// which is what the entered-sequence stamp is for.
+TEST(CircularMapBuffer, MatchesNaiveFusionWithReplacementsOfTheNewest) {
+  const std::uint64_t seed = 77002;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  const Config configs[] = {{16, 16, 1, 4096, 0.2}, {16, 12, 3, 3, 0.2}, {24, 20, 10, 7, 0.2}, {9, 5, 4, 1, 1.0}};
+  for (const Config& cfg : configs) {
+    CircularMapBufferParams params;
+    params.grid.size_cells = cfg.size;
+    params.grid.resolution_m = cfg.res;
+    params.grid.roi_size_cells = cfg.roi;
+    params.scans = cfg.scans;
+    params.rebase_interval_scans = cfg.rebase;
+    CircularMapBuffer buffer(params);
+    ScanLayers scan(params.grid);
+    NaiveFusion naive(cfg.scans, cfg.roi, cfg.res);
+    double x = 0, y = 0;
+    CompareResult result;
+    int replaced = 0;
+    std::uniform_real_distribution<double> step(-1.5, 1.5);
+    for (int s = 0; s < 300; ++s) {
+      const int kind = static_cast<int>(rng() % 20);
+      if (kind == 0) {
+        x += cfg.size * cfg.res * 2.5;
+      } else if (kind == 1 && s > 150) {
+        buffer.clear();
+        naive = NaiveFusion(cfg.scans, cfg.roi, cfg.res);
+        naive.move_to(x, y);
+      } else {
+        x += step(rng) * cfg.res;
+        y += step(rng) * cfg.res;
+      }
+      ASSERT_TRUE(buffer.move_roi_to(x, y).has_value());
+      naive.move_to(x, y);
+      random_scan(rng, x, y, -3.0 + 0.01 * s, scan);
+      if (rng() % 2 == 0) {
+        const auto stats = buffer.replace_newest(scan);
+        ASSERT_TRUE(stats.accepted);
+        naive.replace_newest(scan);
+        ++replaced;
+      } else {
+        ASSERT_TRUE(buffer.push(scan).accepted);
+        naive.push(scan);
+      }
+      compare(buffer, naive, result);
+    }
+    EXPECT_GT(replaced, 100);
     EXPECT_LT(result.max_height_error, 1e-5) << "size " << cfg.size << " n " << cfg.scans;
     EXPECT_LT(result.certainty_error, 1e-6);
     EXPECT_GT(result.observed, 1000u);

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "offroad/core/error.hpp"
@@ -466,6 +467,73 @@ TEST(TerrainMapper, SupportBoxEqualsWholeGrid) {
   check("after clear()");
 }
 
+/// min_push_distance_m: scans nearer than it to the last pushed one replace the newest. A mapper
+/// with 1 m fed scans at x = 0, 0.3, 0.6 (each replacing the one before), then 1.2 and 1.5 (a push,
+/// then a replacement) equals, bit for bit, a mapper that pushes every scan fed only the scans at
+/// x = 0.6 and 1.5: its ring holds the same two scans with the same ages. Then max_replacements.
+TEST(TerrainMapper, ScansNearerThanMinPushDistanceReplaceTheNewest) {
+  TerrainMapperParams p;
+  p.grid.size_cells = 96;
+  p.scans = 4;
+  p.rasterizer.roi_radius_m = 6.0;
+  TerrainMapperParams q = p;
+  p.min_push_distance_m = 1.0;
+  TerrainMapper<> replacing(p), pushing(q);
+  std::mt19937 rng(78);
+  OFFROAD_PRINT_SEED(78);
+  std::uniform_real_distribution<float> uni(-6.0f, 6.0f);
+  const auto scan_at = [&](float x) {
+    std::vector<Eigen::Vector3f> points;
+    for (int i = 0; i < 2000; ++i) {
+      const float px = uni(rng), py = uni(rng);
+      points.emplace_back(px, py, -1.0f + 0.2f * std::sin(px + x) + (i % 89 == 0 ? 0.9f : 0.0f));
+    }
+    return points;
+  };
+  struct Step {
+    float x;
+    bool replaced;
+    bool also_pushing;
+  };
+  const Step steps[] = {
+      {0.0f, false, false}, {0.3f, true, false}, {0.6f, true, true}, {1.2f, false, false}, {1.5f, true, true}};
+  for (const Step& s : steps) {
+    const std::vector<Eigen::Vector3f> points = scan_at(s.x);
+    const TerrainMapperStats& st = replacing.update(points, sensor_pose(s.x, 0.0f, 1.0f));
+    ASSERT_TRUE(st.updated);
+    EXPECT_EQ(st.replaced_newest, s.replaced) << "x = " << s.x;
+    if (s.also_pushing) {
+      EXPECT_FALSE(pushing.update(points, sensor_pose(s.x, 0.0f, 1.0f)).replaced_newest);
+    }
+  }
+  EXPECT_EQ(replacing.ring().scans_held(), 2);
+  EXPECT_EQ(pushing.ring().scans_held(), 2);
+  expect_same(snapshot(replacing), snapshot(pushing), "replacing vs pushing the kept scans");
+  // The distance is from the last *pushed* scan: 0.3 m steps push every fourth scan.
+  replacing.clear();
+  int pushes = 0;
+  for (int k = 0; k < 12; ++k) {
+    pushes +=
+        replacing.update(scan_at(0.3f * static_cast<float>(k)), sensor_pose(0.3f * static_cast<float>(k), 0.0f, 1.0f))
+                .replaced_newest
+            ? 0
+            : 1;
+  }
+  EXPECT_EQ(pushes, 3);  // x = 0, 1.2, 2.4
+
+  // Standing still: at most max_replacements scans in a row replace the newest, then one is
+  // pushed, so the ring still ages and fills.
+  TerrainMapperParams r = p;
+  r.max_replacements = 2;
+  TerrainMapper<> standing(r);
+  std::string pattern;
+  for (int k = 0; k < 10; ++k) {
+    pattern += standing.update(scan_at(0.0f), sensor_pose(0.0f, 0.0f, 1.0f)).replaced_newest ? 'r' : 'P';
+  }
+  EXPECT_EQ(pattern, "PrrPrrPrrP");
+  EXPECT_EQ(standing.ring().scans_held(), 4);
+}
+
 /// A user cost function (a lambda) is used per cell.
 TEST(TerrainMapper, CustomCostFunction) {
   TerrainMapperParams p;
@@ -558,6 +626,44 @@ TEST(TerrainMapperRellis, SupportedRegionAndCost) {
   EXPECT_EQ(lethal, s.cost.lethal);
   EXPECT_GT(lethal, 0) << "the RELLIS scan has trees: some steps exceed 1 m";
   EXPECT_GT(finite_supported, supported / 2);
+}
+
+/// rise_edge_m on the real scan: the obstacle flags given to the cost are the fused flags plus
+/// exactly the cells with a 4-neighbour (filled heights) more than 0.2 m higher, recomputed here
+/// from the definition; the feet of rises are found at all, and some are not fused obstacles.
+TEST(TerrainMapperRellis, RiseEdgesJoinTheObstacleFlags) {
+  OFFROAD_REQUIRE_DATA(path, "lidar/rellis3d_vlp32c_000104.bin");
+  const PointCloud cloud = load_rellis(path);
+  TerrainMapperParams p;
+  p.rise_edge_m = 0.2f;
+  TerrainMapper<> mapper(p);
+  const TerrainMapperStats& s = mapper.update(cloud.points(), sensor_pose(3.0f, -2.0f, 1.1f));
+  ASSERT_TRUE(s.updated);
+  const GridArray<float>& h = mapper.height_filled();
+  const FusedLayers& fused = mapper.fused();
+  const GridArray<std::uint8_t>& mask = mapper.obstacle_mask();
+  long rises = 0, new_flags = 0;
+  for (int y = 0; y < static_cast<int>(h.rows()); ++y) {
+    for (int x = 0; x < static_cast<int>(h.cols()); ++x) {
+      bool rise = false;
+      if (std::isfinite(h(y, x))) {
+        const int dy[4] = {-1, 1, 0, 0}, dx[4] = {0, 0, -1, 1};
+        for (int k = 0; k < 4; ++k) {
+          const int ny = y + dy[k], nx = x + dx[k];
+          if (ny < 0 || nx < 0 || ny >= h.rows() || nx >= h.cols()) continue;
+          rise = rise || h(ny, nx) > h(y, x) + p.rise_edge_m;  // NaN compares false
+        }
+      }
+      const bool flagged = fused.obstacle(y, x) > p.obstacle_fraction;
+      rises += rise ? 1 : 0;
+      new_flags += (rise && !flagged) ? 1 : 0;
+      ASSERT_EQ(mask(y, x), (flagged || rise) ? 1 : 0) << y << "," << x;
+    }
+  }
+  EXPECT_EQ(s.rise_edges, rises);
+  EXPECT_GT(new_flags, 0);
+  std::printf("rise edges: %ld cells, %ld of them not fused obstacles; slope > 1: %ld\n", rises, new_flags,
+              static_cast<long>((mapper.slope() > 1.0f).count()));
 }
 
 /// Several scans with motion: the same real scan at shifted poses (0.3 m per scan, some yaw), n = 3

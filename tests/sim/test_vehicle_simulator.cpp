@@ -189,6 +189,40 @@ TEST(VehicleSimulator, SensorNoiseHasTheConfiguredStatisticsAndIsSeeded) {
   }
 }
 
+// The GPS bias is a first-order Gauss-Markov process: stationary variance sigma^2 and, between
+// fixes dt apart, correlation exp(-dt / tau). Checked on the bias alone (white noise off) over
+// 2000 correlation times, and the white noise adds its own variance on top.
+TEST(VehicleSimulator, GpsBiasIsGaussMarkovWithTheConfiguredSigmaAndCorrelationTime) {
+  const TerrainWorld world = plane_world(200.0, 1.0, 0.0, 0.0, 0.0);
+  for (const double white : {0.0, 0.1}) {
+    VehicleSimulatorParams p = VehicleSimulatorParams{}.noiseless();
+    p.gps_bias_stddev_m = 0.3;
+    p.gps_bias_correlation_time_s = 2.0;
+    p.gps_position_stddev_m = white;
+    p.gps_rate_hz = 5.0;
+    p.seed = 17;
+    OFFROAD_PRINT_SEED(p.seed);
+    VehicleSimulator vehicle(world, Pose2d{}, p);
+    double sum2 = 0.0, lag1 = 0.0;
+    Eigen::Vector2d previous = vehicle.measurements().gps.position_m;  // the fix at t = 0, at the origin
+    int fixes = 0;
+    for (int k = 0; k < 50000 && fixes < 20000; ++k) {  // 4000 s, two steps per fix
+      const auto& m = vehicle.step(0.0, 0.0, 0.1);
+      if (!m.has_gps) continue;
+      const Eigen::Vector2d e = m.gps.position_m - Eigen::Vector2d(vehicle.state().pose.x, vehicle.state().pose.y);
+      sum2 += e.squaredNorm() / 2.0;
+      lag1 += e.dot(previous) / 2.0;
+      previous = e;
+      ++fixes;
+    }
+    ASSERT_EQ(fixes, 20000);
+    const double variance = sum2 / fixes;
+    EXPECT_NEAR(variance, 0.09 + white * white, 0.09 * 0.08) << "white " << white;
+    // Lag-1 correlation of the bias: exp(-0.2 / 2); white noise only adds to the variance.
+    EXPECT_NEAR(lag1 / fixes / 0.09, std::exp(-0.1), 0.08) << "white " << white;
+  }
+}
+
 TEST(VehicleSimulator, ClampsCommandsAndIgnoresBadSteps) {
   const TerrainWorld world = plane_world(60.0, 0.5, 0.0, 0.0, 0.0);
   VehicleSimulator vehicle(world, Pose2d{}, exact(0.0, 0.0));

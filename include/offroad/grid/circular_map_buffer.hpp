@@ -20,7 +20,7 @@
 /// on it, so a compile-time n would buy nothing. The ring holds each scan as the list of cells it
 /// observed with their values (12-16 bytes per observed cell rather than 4 dense N² layers: 2 MB
 /// instead of 42 MB at n = 10, 512²). A move of the ROI clears the leaving cells of the sums once
-/// and stamps them with the newest scan index, so older ring entries for those cells are
+/// and stamps them with the sequence number of the last scan entered, so older ring entries for those cells are
 /// recognised as cleared when they leave the window: the ROI clear applies to all n scans at a
 /// cost independent of n.
 
@@ -138,7 +138,7 @@ class CircularMapBuffer {
     const RoiWindow window = index().roi_centred_on(x, y, roi().size);
     counts_.move_roi_to_window(window, std::uint16_t{0});
     CellSums cleared{};
-    cleared.stamp = newest_;
+    cleared.stamp = entered_;
     return sums_.move_roi_to_window(window, cleared);
   }
 
@@ -149,6 +149,7 @@ class CircularMapBuffer {
     for (Slot& slot : ring_) {
       slot.count = 0;
       slot.scan = -1;
+      slot.entered = -1;
     }
     newest_ = -1;
     base_ = 0;
@@ -157,7 +158,18 @@ class CircularMapBuffer {
   /// Adds a finalized scan as the newest and drops the oldest when n are held. Only the scan's
   /// observed cells inside this buffer's ROI are used. O(cells observed by the new and the
   /// dropped scan), no allocation.
-  PushStats push(const ScanLayers& scan) {
+  PushStats push(const ScanLayers& scan) { return enter(scan, /*replace=*/false); }
+
+  /// Puts `scan` in the place of the newest scan, with the newest scan's age and weight (push()
+  /// when the ring is empty): the scans before it keep their ages. For a vehicle that has barely
+  /// moved since the newest scan: pushing would age the ring by a scan that adds almost nothing
+  /// new, and at walking speed n scans cover less ground than the lidar's blind zone around the
+  /// vehicle, so what it saw on the way in (the foot of a rock it now stands next to) would leave
+  /// the window (TerrainMapperParams::min_push_distance_m). Same cost and guarantees as push().
+  PushStats replace_newest(const ScanLayers& scan) { return enter(scan, /*replace=*/newest_ >= 0); }
+
+ private:
+  PushStats enter(const ScanLayers& scan, bool replace) {
     PushStats stats;
     const bool compatible = scan.size() == index().size() && scan.resolution_m() == index().resolution_m();
     OFFROAD_ASSERT(compatible, "the scan's grid must match the buffer's");
@@ -165,8 +177,10 @@ class CircularMapBuffer {
     if (!compatible || !scan.finalized()) return stats;
     stats.accepted = true;
 
-    const std::int64_t t = newest_ + 1;
-    if (t - base_ >= params_.rebase_interval_scans + params_.scans) rebase(t - params_.scans);
+    // The slot written: the next one (its scan, the oldest of a full ring, leaves the window), or
+    // the newest one (its scan leaves, the new one takes its index).
+    const std::int64_t t = replace ? newest_ : newest_ + 1;
+    if (!replace && t - base_ >= params_.rebase_interval_scans + params_.scans) rebase(t - params_.scans);
     Slot& slot = ring_[static_cast<std::size_t>(t % params_.scans)];
     std::uint16_t* counts = counts_.data();
     CellSums* sums = sums_.data();
@@ -181,7 +195,7 @@ class CircularMapBuffer {
         if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums);
         const auto i = static_cast<std::size_t>(r.cell);
         CellSums& c = sums[i];
-        if (c.stamp >= slot.scan) continue;  // cleared by an ROI move after this scan was pushed
+        if (c.stamp >= slot.entered) continue;  // cleared by an ROI move after this scan entered
         if (--counts[i] == 0) {
           const std::int64_t stamp = c.stamp;
           c = CellSums{};  // exact zero: no drift survives an empty cell
@@ -200,6 +214,7 @@ class CircularMapBuffer {
     }
 
     slot.scan = t;
+    slot.entered = ++entered_;
     const auto j = static_cast<std::int32_t>(t - base_);
     const double jd = j;
     const RoiWindow& window = roi();
@@ -242,6 +257,7 @@ class CircularMapBuffer {
     return stats;
   }
 
+ public:
   /// The fused value of global cell (gx, gy); nullopt outside the ROI. Unobserved cells give
   /// NaN heights and 0 certainty / obstacle.
   std::optional<FusedCell> fused_at(std::int64_t gx, std::int64_t gy) const {
@@ -327,7 +343,7 @@ class CircularMapBuffer {
     std::int32_t obstacles = 0;           // A for obstacle
     std::int32_t obstacle_index_sum = 0;  // B for obstacle
     std::int32_t unused = 0;
-    std::int64_t stamp = -1;  // newest scan index when the cell last left the ROI
+    std::int64_t stamp = -1;  // entered_ when the cell last left the ROI
   };
   /// The cells of a push are scattered over the map: prefetching a few records ahead overlaps
   /// their cache misses (measured: push is latency-bound without it).
@@ -359,6 +375,9 @@ class CircularMapBuffer {
     std::unique_ptr<Record[]> records;  // N² slots; the first `count` hold the scan
     std::size_t count = 0;
     std::int64_t scan = -1;
+    // Sequence number of the push or replacement that wrote the slot: a replacement reuses the
+    // newest scan's index, so "cleared after this scan entered" cannot compare indices.
+    std::int64_t entered = -1;
   };
   /// w(j) = w0 + (j - base_) for the scans of the window; total = Σ w over the scans held.
   struct Weights {
@@ -497,6 +516,7 @@ class CircularMapBuffer {
   std::vector<Slot> ring_;
   std::int64_t newest_ = -1;
   std::int64_t base_ = 0;
+  std::int64_t entered_ = -1;  // pushes and replacements since construction (never reset)
 };
 
 }  // namespace offroad

@@ -31,6 +31,7 @@
 #include "offroad/filters/detail/bit_select.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"
+#include "offroad/filters/rise_edges.hpp"
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
@@ -55,6 +56,24 @@ struct TerrainMapperParams {
   /// A cell counts as an obstacle for the cost function when its fused obstacle value (weighted
   /// fraction of the observing scans that marked it) is strictly above this, in [0, 1).
   float obstacle_fraction = 0.5f;
+  /// A cell with a 4-neighbour more than this higher (filled heights, metres) is also flagged as
+  /// an obstacle: the foot of a steep face, which the gradient's central differences put a cell
+  /// too far inside (filters/rise_edges.hpp). +inf: off. A lethal slope times the resolution
+  /// (0.2 m: 45 degrees across one cell) is the natural value.
+  float rise_edge_m = std::numeric_limits<float>::infinity();
+  /// A scan taken less than this far (metres, sensor x-y) from where the last *pushed* scan was
+  /// replaces the newest scan of the ring instead of pushing (CircularMapBuffer::replace_newest):
+  /// the ring then spans at least (n - 1) times this distance of travel. Why: at walking speed n
+  /// scans cover less ground than the lidar's blind zone around the vehicle, and the foot of a
+  /// rock seen on the way in would leave the window while the vehicle stands next to it (found by
+  /// offroad_soak: a contact at 0.27 m/s with a cell the map no longer held). 0: every scan is
+  /// pushed (the paper). The price: older scans stay placed with older pose estimates
+  /// (docs/terrain_mapper.md).
+  double min_push_distance_m = 0.0;
+  /// At most this many scans in a row replace the newest; the next is pushed however little the
+  /// sensor moved, so that a standing vehicle's ring still ages (a pedestrian who walked away
+  /// leaves the map within n * (max_replacements + 1) scans instead of never). In [1, 1000].
+  int max_replacements = 10;
 
   /// Throws InvalidParameter naming the offending field (nested fields are named by the
   /// component's own validate()).
@@ -68,15 +87,21 @@ struct TerrainMapperParams {
     cm.inflation.resolution_m = grid.resolution_m;
     cm.validate();
     require(obstacle_fraction >= 0.0f && obstacle_fraction < 1.0f, "obstacle_fraction", "must be in [0, 1)");
+    require(rise_edge_m > 0.0f, "rise_edge_m", "must be > 0 (infinity: off)");
+    require(std::isfinite(min_push_distance_m) && min_push_distance_m >= 0.0, "min_push_distance_m",
+            "must be finite and >= 0");
+    require(max_replacements >= 1 && max_replacements <= 1000, "max_replacements", "must be in [1, 1000]");
   }
 };
 
 /// What the last TerrainMapper::update() did.
 struct TerrainMapperStats {
   ScanStats scan{};                   ///< rasterization of the points
-  PushStats push{};                   ///< the ring push
+  PushStats push{};                   ///< the ring push (or replacement)
+  bool replaced_newest = false;       ///< the scan replaced the newest one (min_push_distance_m)
   NormalizedConvolutionStats fill{};  ///< hole filling of the fused max height
   CostMapStats cost{};                ///< cost composition + inflation
+  long rise_edges = 0;                ///< cells at the foot of a rise above rise_edge_m (some may be flagged already)
   bool pose_valid = true;             ///< false: non-finite or absurd pose, nothing changed
   /// false: this update() changed nothing, because the pose was rejected (pose_valid = false) or
   /// the scan held no usable point (empty, or every point rejected: `scan` says why). `push` is
@@ -92,7 +117,8 @@ struct TerrainMapperStats {
 ///    normalized convolution (NaN / 0 where the support is below fill.min_support);
 ///  - slope() = |grad H| (m/m) and gradient_x() / gradient_y() of height_filled();
 ///  - cost(): CostFn of (filled height, filled certainty, slope, step height = fused max - min,
-///    obstacle flag = fused obstacle > obstacle_fraction), inflated; lethal = kLethalCost.
+///    obstacle flag = fused obstacle > obstacle_fraction or the foot of a rise above rise_edge_m),
+///    inflated; lethal = kLethalCost.
 ///
 /// `CostFn` is any `float(const CostCell&)` callable (see CostMap); it is inlined per cell.
 template <typename CostFn = DefaultCost>
@@ -137,6 +163,7 @@ class TerrainMapper {
   const TerrainMapperStats& update(const Points& points, const Eigen::Isometry3f& sensor_to_world) {
     stats_.push = PushStats{};
     stats_.updated = false;
+    stats_.replaced_newest = false;
     const Eigen::Vector3f t = sensor_to_world.translation();
     const double x = static_cast<double>(t.x());
     const double y = static_cast<double>(t.y());
@@ -157,7 +184,18 @@ class TerrainMapper {
     if (stats_.scan.cells_observed == 0) return stats_;
     stats_.updated = true;
     ring_.move_roi_to(x, y);
-    stats_.push = ring_.push(scan_);
+    const Eigen::Vector2d at(x, y);
+    const bool push = ring_.scans_held() == 0 || replacements_ >= params_.max_replacements ||
+                      (at - last_push_xy_).norm() >= params_.min_push_distance_m;
+    if (push) {
+      stats_.push = ring_.push(scan_);
+      last_push_xy_ = at;
+      replacements_ = 0;
+    } else {
+      stats_.push = ring_.replace_newest(scan_);
+      stats_.replaced_newest = true;
+      ++replacements_;
+    }
     process();
     return stats_;
   }
@@ -167,6 +205,8 @@ class TerrainMapper {
   const TerrainMapperStats& stats() const { return stats_; }
   /// Vehicle-centred placement of every layer below (GridGeometry::centred_on(sensor x, y, ROI, res)).
   const GridGeometry& geometry() const { return fused_.geometry; }
+  /// The ring of scans (scans_held(), newest_scan(), ...).
+  const CircularMapBuffer& ring() const { return ring_; }
   /// Fused max / min height, certainty and obstacle fraction, centred.
   const FusedLayers& fused() const { return fused_; }
   /// Normalized-convolution-filled max height (NaN where unsupported).
@@ -181,7 +221,8 @@ class TerrainMapper {
   const GridArray<float>& gradient_y() const { return gradient_y_; }
   /// Fused max - min height per cell, m (NaN where unobserved): the cost function's step height.
   const GridArray<float>& step_height() const { return step_; }
-  /// The obstacle flags given to the cost function (1: fused obstacle > obstacle_fraction).
+  /// The obstacle flags given to the cost function (1: fused obstacle > obstacle_fraction, or the
+  /// foot of a rise above rise_edge_m).
   const GridArray<std::uint8_t>& obstacle_mask() const { return obstacle_mask_; }
   /// Inflated cost, element (iy, ix); lethal cells are kLethalCost (+inf).
   const GridArray<float>& cost() const { return cost_map_.costs(); }
@@ -243,6 +284,8 @@ class TerrainMapper {
     filled_region_ = region;
     stats_.fill = fill_.apply(fused_.max_height_m, fused_.certainty, height_filled_, certainty_filled_, support);
     gradient_.compute(height_filled_, slope_, gradient_x_, gradient_y_, region);
+    // Heights are NaN outside `region`, so no cell outside it rises: the whole grid's result.
+    stats_.rise_edges = mark_rise_edges(height_filled_, params_.rise_edge_m, region, obstacle_mask_);
     const GridGeometry& g = fused_.geometry;
     CostLayers layers;
     layers.height = GridView<const float>(height_filled_, g);
@@ -314,8 +357,10 @@ class TerrainMapper {
   GridArray<float> gradient_y_;
   GridArray<float> step_;
   GridArray<std::uint8_t> obstacle_mask_;
-  std::vector<std::uint32_t> support_columns_;  // per column: any data in the fused layers
-  CellRect filled_region_;                      // where the filled / gradient layers may hold data
+  std::vector<std::uint32_t> support_columns_;              // per column: any data in the fused layers
+  Eigen::Vector2d last_push_xy_ = Eigen::Vector2d::Zero();  // sensor x, y of the last pushed scan
+  int replacements_ = 0;                                    // scans in a row that replaced the newest
+  CellRect filled_region_;                                  // where the filled / gradient layers may hold data
   TerrainMapperStats stats_;
 };
 

@@ -49,8 +49,16 @@ struct VehicleSimulatorParams {
   double imu_roll_pitch_stddev_rad = 0.003;
   /// Dual-antenna GNSS heading (VN-300: about 0.3 deg).
   double heading_stddev_rad = 0.005;
-  /// GPS position, per axis, at gps_rate_hz.
+  /// GPS position error, per axis: white noise (gps_position_stddev_m) on every fix, at
+  /// gps_rate_hz, plus optionally a slowly varying bias (first-order Gauss-Markov, stationary
+  /// standard deviation gps_bias_stddev_m, correlation time gps_bias_correlation_time_s), as a
+  /// receiver's error mostly is (multipath, atmosphere, orbits: correlated over tens of seconds to
+  /// minutes; fix-to-fix jitter is centimetres). Off by default (0): the closed-loop results and
+  /// the EKF consistency checks are stated for white noise; docs/simulator.md has what the bias
+  /// changes in the soak and the demo.
   double gps_position_stddev_m = 0.3;
+  double gps_bias_stddev_m = 0.0;
+  double gps_bias_correlation_time_s = 60.0;
   double gps_rate_hz = 5.0;
   /// The clearance search radius (clearance_m() saturates there).
   double clearance_search_m = 5.0;
@@ -76,6 +84,8 @@ struct VehicleSimulatorParams {
     require(imu_roll_pitch_stddev_rad >= 0.0, "imu_roll_pitch_stddev_rad", "must be >= 0");
     require(heading_stddev_rad >= 0.0, "heading_stddev_rad", "must be >= 0");
     require(gps_position_stddev_m >= 0.0, "gps_position_stddev_m", "must be >= 0");
+    require(gps_bias_stddev_m >= 0.0, "gps_bias_stddev_m", "must be >= 0");
+    require(gps_bias_correlation_time_s > 0.0, "gps_bias_correlation_time_s", "must be > 0");
     require(gps_rate_hz > 0.0, "gps_rate_hz", "must be > 0");
     require(clearance_search_m > 0.0, "clearance_search_m", "must be > 0");
   }
@@ -86,7 +96,7 @@ struct VehicleSimulatorParams {
     p.longitudinal_slip_mean = p.longitudinal_slip_stddev = p.yaw_slip_mean = p.yaw_slip_stddev = 0.0;
     p.odometry_speed_stddev_mps = p.odometry_yaw_rate_stddev_radps = 0.0;
     p.imu_yaw_rate_stddev_radps = p.imu_roll_pitch_stddev_rad = p.heading_stddev_rad = 0.0;
-    p.gps_position_stddev_m = 0.0;
+    p.gps_position_stddev_m = p.gps_bias_stddev_m = 0.0;
     return p;
   }
 };
@@ -146,8 +156,12 @@ struct VehicleMeasurements {
 class VehicleSimulator {
  public:
   VehicleSimulator(const TerrainWorld& world, const Pose2d& start, const VehicleSimulatorParams& params = {})
-      : world_(&world), params_(params), rng_(params.seed) {
+      : world_(&world), params_(params), rng_(params.seed), gps_rng_(params.seed ^ 0x6a09e667f3bcc909ULL) {
     params_.validate();
+    // The bias starts from its stationary distribution. It has a stream of its own, so that the
+    // other sensors' noise does not depend on whether it is modelled.
+    gps_bias_ =
+        Eigen::Vector2d(gps_rng_.gaussian(params_.gps_bias_stddev_m), gps_rng_.gaussian(params_.gps_bias_stddev_m));
     state_.pose = start;
     state_.longitudinal_slip = params_.longitudinal_slip_mean;
     state_.yaw_slip = params_.yaw_slip_mean;
@@ -160,6 +174,10 @@ class VehicleSimulator {
   }
 
   const VehicleSimulatorParams& params() const { return params_; }
+  /// The GPS bias now (world frame). set_gps_bias() continues a receiver's bias in a new
+  /// simulator (a new world under the same vehicle); it applies from the next fix on.
+  const Eigen::Vector2d& gps_bias() const { return gps_bias_; }
+  void set_gps_bias(const Eigen::Vector2d& bias) { gps_bias_ = bias; }
   const VehicleState& state() const { return state_; }
   const VehicleMeasurements& measurements() const { return measurements_; }
 
@@ -293,14 +311,22 @@ class VehicleSimulator {
     measurements_.heading = {t, wrap_angle(state_.pose.yaw + rng_.gaussian(params_.heading_stddev_rad))};
     measurements_.has_gps = gps;
     if (gps) {
-      measurements_.gps = {t, Eigen::Vector2d(state_.pose.x + rng_.gaussian(params_.gps_position_stddev_m),
-                                              state_.pose.y + rng_.gaussian(params_.gps_position_stddev_m))};
+      // Gauss-Markov step over one fix interval: b' = a b + sqrt(1 - a^2) sigma w keeps the
+      // variance at sigma^2.
+      const double a = std::exp(-1.0 / (params_.gps_rate_hz * params_.gps_bias_correlation_time_s));
+      const double drive = std::sqrt(1.0 - a * a) * params_.gps_bias_stddev_m;
+      gps_bias_ = a * gps_bias_ + Eigen::Vector2d(gps_rng_.gaussian(drive), gps_rng_.gaussian(drive));
+      measurements_.gps = {
+          t, Eigen::Vector2d(state_.pose.x + gps_bias_.x() + rng_.gaussian(params_.gps_position_stddev_m),
+                             state_.pose.y + gps_bias_.y() + rng_.gaussian(params_.gps_position_stddev_m))};
     }
   }
 
   const TerrainWorld* world_;
   VehicleSimulatorParams params_;
   SimRandom rng_;
+  SimRandom gps_rng_;
+  Eigen::Vector2d gps_bias_ = Eigen::Vector2d::Zero();
   VehicleState state_;
   VehicleMeasurements measurements_;
   double next_gps_time_ = 0.0;
