@@ -2,7 +2,7 @@
 // after world, and checks that nothing degrades.
 //
 //   offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] [--azimuth-step-deg 0.2]
-//                [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE]
+//                [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE] [--gps on|off]
 //
 // Worlds: the four scenarios (cones, trail, forest, hills) for two seeds, built once; the vehicle
 // drives to each world's goal, stops, and drives on into the next world, which is placed so that
@@ -65,13 +65,15 @@ struct Args {
   double warmup_minutes = 1.0;
   double leg_time_limit_s = 120.0;
   std::string params_file;  ///< a Warthog parameter file (docs/params.md) on top of the preset
+  bool gps = true;          ///< --gps off: no GPS fed to the EKF (a smooth, drifting estimate)
 };
 
 int usage(const std::string& problem) {
-  std::fprintf(stderr,
-               "offroad_soak: %s\nusage: offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] "
-               "[--azimuth-step-deg 0.2] [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE]\n",
-               problem.c_str());
+  std::fprintf(
+      stderr,
+      "offroad_soak: %s\nusage: offroad_soak [--minutes 10] [--seed 1] [--speed 3.0] "
+      "[--azimuth-step-deg 0.2] [--warmup-minutes 1] [--leg-time-limit-s 120] [--params FILE] [--gps on|off]\n",
+      problem.c_str());
   return 2;
 }
 
@@ -99,6 +101,10 @@ bool parse(int argc, char** argv, Args& a, std::string& problem) {
         a.leg_time_limit_s = std::stod(v, &used);
       } else if (k == "--params") {
         a.params_file = v;
+        used = v.size();
+      } else if (k == "--gps") {
+        if (v != "on" && v != "off") throw std::invalid_argument(v);
+        a.gps = v == "on";
         used = v.size();
       } else {
         problem = "unknown option " + k;
@@ -213,8 +219,10 @@ int main(int argc, char** argv) {
       }
     }
     const double warmup_s = std::min(60.0 * args.warmup_minutes, 30.0 * args.minutes);
-    std::printf("soak_config minutes=%g seed=%" PRIu64 " speed_mps=%g azimuth_step_deg=%g worlds=%zu warmup_s=%g\n",
-                args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds.size(), warmup_s);
+    std::printf("soak_config minutes=%g seed=%" PRIu64
+                " speed_mps=%g azimuth_step_deg=%g worlds=%zu warmup_s=%g gps=%s params=%s\n",
+                args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds.size(), warmup_s,
+                args.gps ? "on" : "off", args.params_file.empty() ? "preset" : args.params_file.c_str());
     std::fflush(stdout);
 
     offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
@@ -224,6 +232,7 @@ int main(int argc, char** argv) {
     options.lidar.azimuth_step_deg = args.azimuth_step_deg;
     options.lidar.seed = args.seed + 1000;
     options.allocation_count = &offroad::test::allocations;
+    options.feed_gps = args.gps;
     Driver driver(pipeline, options);
 
     const double end_s = 60.0 * args.minutes;

@@ -59,6 +59,9 @@ struct ClosedLoopDriverOptions {
   /// Heap allocation count of the program (e.g. offroad::test::allocations), read before and after
   /// every pipeline call; nullptr: not counted.
   long (*allocation_count)() = nullptr;
+  /// false: GPS fixes are not fed to the EKF (odometry, IMU and heading only), so the estimate is
+  /// smooth dead reckoning: what a map kept in an odometry frame would see (offroad_soak --gps off).
+  bool feed_gps = true;
 };
 
 /// What one control period did.
@@ -216,7 +219,7 @@ class ClosedLoopDriver {
     fusion.add_attitude(leg_t0_ + m.imu.time_s, m.imu.roll_rad, m.imu.pitch_rad);
     fusion.add_heading(leg_t0_ + m.heading.time_s, wrap_angle(m.heading.yaw_rad + placement_.yaw),
                        vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
-    if (m.has_gps) {
+    if (m.has_gps && options_.feed_gps) {
       const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m +
                        vp.gps_bias_stddev_m * vp.gps_bias_stddev_m + 1e-6;  // the receiver's total sigma
       fusion.add_gps(leg_t0_ + m.gps.time_s, placement_.point(m.gps.position_m), Eigen::Matrix2d::Identity() * g);

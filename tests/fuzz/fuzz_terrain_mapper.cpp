@@ -2,7 +2,8 @@
 /// libFuzzer target: scan ingestion. Bytes become up to four scans of up to 48 points (NaN, ±Inf,
 /// all-zero, 1e6, 1e30, denormal and ordinary coordinates) with poses (NaN, 1e30, far jumps,
 /// arbitrary quaternions) fed to a small offroad::TerrainMapper (16 to 32 cells, random resolution,
-/// ROI, ring size, ROI radius and coordinate limit). After every update:
+/// ROI, ring size, ROI radius and coordinate limit, and sometimes the replace-the-newest and
+/// rise-edge options). After every update:
 ///  - a non-finite or absurd pose changes nothing (every published layer bit for bit) and counts
 ///    every point as invalid; a finite pose within 1e12 m is accepted;
 ///  - the counts add up: points_in = N = used + rejected, rejected = invalid + outside the ROI,
@@ -10,7 +11,8 @@
 ///    here independently); observed cells <= used points, obstacle cells <= observed cells;
 ///  - no cell is invented: with no usable point ever, every cell is unknown; with one scan in the
 ///    ring, the known cells are exactly the scan's observed cells; with n, at most the sum of the
-///    last n scans' observed cells;
+///    observed cells of the n scans held (a replacement takes the newest one's place), and the
+///    ring holds exactly those;
 ///  - known cells have finite heights inside the range of the points' world z (computed here in
 ///    double), min <= max, certainty and obstacle fraction in [0, 1]; unknown cells have NaN
 ///    heights; the filled height is NaN or inside the same range; slopes are NaN or >= 0;
@@ -130,6 +132,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.rasterizer.max_abs_coordinate_m = coordinate_limits[(limits >> 2) & 3u];
   params.rasterizer.obstacle_threshold_m = (limits & 16u) ? 0.0f : 0.5f;
   params.fill.radius_cells = 1 + ((limits >> 5) & 3u);
+  // The options (off in the default): scans within 1 m of the last pushed one replace the newest,
+  // and the feet of 0.2 m rises are obstacles.
+  params.min_push_distance_m = (setup & 128u) ? 1.0 : 0.0;
+  params.rise_edge_m = (limits & 128u) ? 0.2f : std::numeric_limits<float>::infinity();
   const float lim = params.rasterizer.max_abs_coordinate_m;
 
   static offroad::TerrainMapperParams last_params;
@@ -142,7 +148,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
            a.rasterizer.roi_radius_m == b.rasterizer.roi_radius_m &&
            a.rasterizer.max_abs_coordinate_m == b.rasterizer.max_abs_coordinate_m &&
            a.rasterizer.obstacle_threshold_m == b.rasterizer.obstacle_threshold_m &&
-           a.fill.radius_cells == b.fill.radius_cells;
+           a.fill.radius_cells == b.fill.radius_cells && a.min_push_distance_m == b.min_push_distance_m &&
+           a.rise_edge_m == b.rise_edge_m;
   };
   if (mapper_cache == nullptr || !same_params(params, last_params)) {
     delete mapper_cache;
@@ -238,8 +245,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       OFFROAD_FUZZ_CHECK(before.same(mapper), "a scan without data changed the map");
       continue;
     }
+    // A replacement takes the newest scan's place (min_push_distance_m); a push ages the ring.
+    OFFROAD_FUZZ_CHECK(!st.replaced_newest || !observed.empty(), "replaced the newest scan of an empty ring");
+    if (st.replaced_newest) observed.pop_back();
     observed.push_back(s.cells_observed);
     if (observed.size() > static_cast<std::size_t>(params.scans)) observed.pop_front();
+    OFFROAD_FUZZ_CHECK(mapper.ring().scans_held() == static_cast<int>(observed.size()), "scans held != pushes kept");
     std::size_t max_known = 0;
     for (const std::size_t c : observed) max_known += c;
     check_layers(mapper, z_lo, z_hi, max_known);
