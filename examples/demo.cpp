@@ -19,7 +19,6 @@
 // mapping thread works and a run is reproducible (ClosedLoopOptions::threaded_map_latency_steps).
 #include <Eigen/Core>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -244,13 +243,14 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
   // (0.033: every control period).
   const char* trace_env = std::getenv("OFFROAD_DEMO_TRACE");
   const bool trace = trace_env != nullptr;
-  const double trace_period_s = trace ? std::clamp(std::atof(trace_env), 0.0, 1.0) : 1.0;
+  const double trace_value = trace ? std::atof(trace_env) : 1.0;
+  const double trace_period_s = trace_value > 0.0 && trace_value < 1.0 ? trace_value : 1.0;
   double next_trace_s = 0.0;
   auto observe = [&](PipelineT& p, const offroad::sim::VehicleSimulator& car, const offroad::PipelineCommand& cmd,
                      double t) {
     const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
     if (trace && t >= next_trace_s) {
-      next_trace_s = t + (trace_period_s > 0.0 && trace_period_s < 1.0 ? trace_period_s : 1.0);
+      next_trace_s = t + trace_period_s;
       const auto& path = p.path();
       const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
       std::fprintf(stderr,

@@ -127,8 +127,7 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
     fusion.add_attitude(m.imu.time_s, m.imu.roll_rad, m.imu.pitch_rad);
     fusion.add_heading(m.heading.time_s, m.heading.yaw_rad, vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
     if (m.has_gps) {
-      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m +
-                       vp.gps_bias_stddev_m * vp.gps_bias_stddev_m + 1e-6;  // the receiver's total sigma
+      const double g = vp.gps_error_variance_m2() + 1e-6;
       fusion.add_gps(m.gps.time_s, m.gps.position_m, Eigen::Matrix2d::Identity() * g);
     }
   };

@@ -220,8 +220,7 @@ class ClosedLoopDriver {
     fusion.add_heading(leg_t0_ + m.heading.time_s, wrap_angle(m.heading.yaw_rad + placement_.yaw),
                        vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
     if (m.has_gps && options_.feed_gps) {
-      const double g = vp.gps_position_stddev_m * vp.gps_position_stddev_m +
-                       vp.gps_bias_stddev_m * vp.gps_bias_stddev_m + 1e-6;  // the receiver's total sigma
+      const double g = vp.gps_error_variance_m2() + 1e-6;
       fusion.add_gps(leg_t0_ + m.gps.time_s, placement_.point(m.gps.position_m), Eigen::Matrix2d::Identity() * g);
     }
   }

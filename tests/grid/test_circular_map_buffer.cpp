@@ -165,6 +165,16 @@ void compare(const CircularMapBuffer& buffer, const NaiveFusion& naive, CompareR
 struct Config {
   int size, roi, scans, rebase;
   double res;
+
+  CircularMapBufferParams params() const {
+    CircularMapBufferParams p;
+    p.grid.size_cells = size;
+    p.grid.resolution_m = res;
+    p.grid.roi_size_cells = roi;
+    p.scans = scans;
+    p.rebase_interval_scans = rebase;
+    return p;
+  }
 };
 
 TEST(CircularMapBuffer, MatchesNaiveFusionWithMovesClearsAndRebases) {
@@ -174,12 +184,7 @@ TEST(CircularMapBuffer, MatchesNaiveFusionWithMovesClearsAndRebases) {
   const Config configs[] = {{16, 16, 1, 4096, 0.2}, {16, 12, 2, 3, 0.2},     {13, 13, 3, 4096, 0.25},
                             {24, 20, 10, 7, 0.2},   {32, 32, 10, 4096, 0.5}, {9, 5, 4, 1, 1.0}};
   for (const Config& cfg : configs) {
-    CircularMapBufferParams params;
-    params.grid.size_cells = cfg.size;
-    params.grid.resolution_m = cfg.res;
-    params.grid.roi_size_cells = cfg.roi;
-    params.scans = cfg.scans;
-    params.rebase_interval_scans = cfg.rebase;
+    const CircularMapBufferParams params = cfg.params();
     CircularMapBuffer buffer(params);
     ScanLayers scan(params.grid);
     NaiveFusion naive(cfg.scans, cfg.roi, cfg.res);
@@ -223,12 +228,7 @@ TEST(CircularMapBuffer, MatchesNaiveFusionWithReplacementsOfTheNewest) {
   std::mt19937_64 rng(seed);
   const Config configs[] = {{16, 16, 1, 4096, 0.2}, {16, 12, 3, 3, 0.2}, {24, 20, 10, 7, 0.2}, {9, 5, 4, 1, 1.0}};
   for (const Config& cfg : configs) {
-    CircularMapBufferParams params;
-    params.grid.size_cells = cfg.size;
-    params.grid.resolution_m = cfg.res;
-    params.grid.roi_size_cells = cfg.roi;
-    params.scans = cfg.scans;
-    params.rebase_interval_scans = cfg.rebase;
+    const CircularMapBufferParams params = cfg.params();
     CircularMapBuffer buffer(params);
     ScanLayers scan(params.grid);
     NaiveFusion naive(cfg.scans, cfg.roi, cfg.res);

@@ -168,6 +168,75 @@ class CircularMapBuffer {
   /// the window (TerrainMapperParams::min_push_distance_m). Same cost and guarantees as push().
   PushStats replace_newest(const ScanLayers& scan) { return enter(scan, /*replace=*/newest_ >= 0); }
 
+  /// The fused value of global cell (gx, gy); nullopt outside the ROI. Unobserved cells give
+  /// NaN heights and 0 certainty / obstacle.
+  std::optional<FusedCell> fused_at(std::int64_t gx, std::int64_t gy) const {
+    if (!roi().contains(gx, gy)) return std::nullopt;
+    const auto i = static_cast<std::size_t>(index().storage_index(gx, gy));
+    FusedCell out{};
+    if (counts_.data()[i] == 0) {
+      out = FusedCell{kNaN, kNaN, 0.0f, 0.0f};
+    } else {
+      fuse_cell(counts_.data()[i], sums_.data()[i], weights(), out.max_height_m, out.min_height_m, out.certainty,
+                out.obstacle);
+    }
+    return out;
+  }
+
+  /// Fuses the window into vehicle-centred dense layers over the ROI (placement: roi_geometry()).
+  /// One pass over the ROI in at most four contiguous blocks, writing straight into the centred
+  /// arrays; runs of unobserved cells are detected 16 at a time from the 2-byte count layer, so the
+  /// 64-byte sums are read only where there is data, and the defaults are stored only where the
+  /// previous fuse into `out` wrote data (FusedLayers::written_begin / written_end). Allocates only
+  /// when `out` changes size.
+  void fuse_centred(FusedLayers& out) const {
+    const RoiWindow& window = roi();
+    const int size = window.size;
+    out.geometry = roi_geometry();
+    const auto rows = static_cast<std::size_t>(size);
+    const bool reshaped = out.max_height_m.rows() != size || out.max_height_m.cols() != size ||
+                          out.min_height_m.rows() != size || out.min_height_m.cols() != size ||
+                          out.certainty.rows() != size || out.certainty.cols() != size || out.obstacle.rows() != size ||
+                          out.obstacle.cols() != size || out.written_begin.size() != rows ||
+                          out.written_end.size() != rows;
+    if (reshaped) {
+      out.max_height_m.resize(size, size);
+      out.min_height_m.resize(size, size);
+      out.certainty.resize(size, size);
+      out.obstacle.resize(size, size);
+      out.written_begin.assign(rows, 0);  // fresh memory: every cell needs its default
+      out.written_end.assign(rows, size);
+    }
+    const Weights w = weights();
+    const int n = index().size();
+    const std::uint16_t* counts = counts_.data();
+    const CellSums* sums = sums_.data();
+    const StorageBlocks split = index().split(window);
+    const StorageBlock* blocks = split.begin();
+    // Blocks come in bands of equal offset_y (at most two side by side); a band is walked row by
+    // row so that each output row's written range is read and replaced once.
+    for (int i = 0; i < split.count;) {
+      int j = i + 1;
+      while (j < split.count && blocks[j].offset_y == blocks[i].offset_y) ++j;
+      const StorageBlock& band = blocks[i];
+      for (int r = 0; r < band.height; ++r) {
+        const auto dy = static_cast<std::size_t>(band.offset_y + r);
+        const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(dy) * size;
+        RowRange written{size, 0};
+        const RowRange previous{out.written_begin[dy], out.written_end[dy]};
+        for (int k = i; k < j; ++k) {
+          const StorageBlock& b = blocks[k];
+          const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(b.storage_y + r) * n + b.storage_x;
+          fuse_row(counts + src, sums + src, w, b.offset_x, b.width, previous, out.max_height_m.data() + row,
+                   out.min_height_m.data() + row, out.certainty.data() + row, out.obstacle.data() + row, written);
+        }
+        out.written_begin[dy] = written.begin < written.end ? written.begin : 0;
+        out.written_end[dy] = written.begin < written.end ? written.end : 0;
+      }
+      i = j;
+    }
+  }
+
  private:
   PushStats enter(const ScanLayers& scan, bool replace) {
     PushStats stats;
@@ -257,77 +326,6 @@ class CircularMapBuffer {
     return stats;
   }
 
- public:
-  /// The fused value of global cell (gx, gy); nullopt outside the ROI. Unobserved cells give
-  /// NaN heights and 0 certainty / obstacle.
-  std::optional<FusedCell> fused_at(std::int64_t gx, std::int64_t gy) const {
-    if (!roi().contains(gx, gy)) return std::nullopt;
-    const auto i = static_cast<std::size_t>(index().storage_index(gx, gy));
-    FusedCell out{};
-    if (counts_.data()[i] == 0) {
-      out = FusedCell{kNaN, kNaN, 0.0f, 0.0f};
-    } else {
-      fuse_cell(counts_.data()[i], sums_.data()[i], weights(), out.max_height_m, out.min_height_m, out.certainty,
-                out.obstacle);
-    }
-    return out;
-  }
-
-  /// Fuses the window into vehicle-centred dense layers over the ROI (placement: roi_geometry()).
-  /// One pass over the ROI in at most four contiguous blocks, writing straight into the centred
-  /// arrays; runs of unobserved cells are detected 16 at a time from the 2-byte count layer, so the
-  /// 64-byte sums are read only where there is data, and the defaults are stored only where the
-  /// previous fuse into `out` wrote data (FusedLayers::written_begin / written_end). Allocates only
-  /// when `out` changes size.
-  void fuse_centred(FusedLayers& out) const {
-    const RoiWindow& window = roi();
-    const int size = window.size;
-    out.geometry = roi_geometry();
-    const auto rows = static_cast<std::size_t>(size);
-    const bool reshaped = out.max_height_m.rows() != size || out.max_height_m.cols() != size ||
-                          out.min_height_m.rows() != size || out.min_height_m.cols() != size ||
-                          out.certainty.rows() != size || out.certainty.cols() != size || out.obstacle.rows() != size ||
-                          out.obstacle.cols() != size || out.written_begin.size() != rows ||
-                          out.written_end.size() != rows;
-    if (reshaped) {
-      out.max_height_m.resize(size, size);
-      out.min_height_m.resize(size, size);
-      out.certainty.resize(size, size);
-      out.obstacle.resize(size, size);
-      out.written_begin.assign(rows, 0);  // fresh memory: every cell needs its default
-      out.written_end.assign(rows, size);
-    }
-    const Weights w = weights();
-    const int n = index().size();
-    const std::uint16_t* counts = counts_.data();
-    const CellSums* sums = sums_.data();
-    const StorageBlocks split = index().split(window);
-    const StorageBlock* blocks = split.begin();
-    // Blocks come in bands of equal offset_y (at most two side by side); a band is walked row by
-    // row so that each output row's written range is read and replaced once.
-    for (int i = 0; i < split.count;) {
-      int j = i + 1;
-      while (j < split.count && blocks[j].offset_y == blocks[i].offset_y) ++j;
-      const StorageBlock& band = blocks[i];
-      for (int r = 0; r < band.height; ++r) {
-        const auto dy = static_cast<std::size_t>(band.offset_y + r);
-        const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(dy) * size;
-        RowRange written{size, 0};
-        const RowRange previous{out.written_begin[dy], out.written_end[dy]};
-        for (int k = i; k < j; ++k) {
-          const StorageBlock& b = blocks[k];
-          const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(b.storage_y + r) * n + b.storage_x;
-          fuse_row(counts + src, sums + src, w, b.offset_x, b.width, previous, out.max_height_m.data() + row,
-                   out.min_height_m.data() + row, out.certainty.data() + row, out.obstacle.data() + row, written);
-        }
-        out.written_begin[dy] = written.begin < written.end ? written.begin : 0;
-        out.written_end[dy] = written.begin < written.end ? written.end : 0;
-      }
-      i = j;
-    }
-  }
-
- private:
   static constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
   /// Sums of one cell (the count A of certainty lives in the separate 2-byte counts_ layer),

@@ -99,6 +99,12 @@ struct VehicleSimulatorParams {
     p.gps_position_stddev_m = p.gps_bias_stddev_m = 0.0;
     return p;
   }
+
+  /// Variance of one axis of a GPS fix's error, bias and white noise together (what a receiver
+  /// reports and an EKF is told), m^2.
+  double gps_error_variance_m2() const {
+    return gps_position_stddev_m * gps_position_stddev_m + gps_bias_stddev_m * gps_bias_stddev_m;
+  }
 };
 
 /// The true state.
