@@ -124,10 +124,13 @@ struct Figure {
   offroad::GridArray<float> cost;  // last cost seen near the vehicle; NaN = never seen
   std::vector<std::vector<Eigen::Vector2d>> chosen;
   std::vector<std::vector<Eigen::Vector2d>> candidates;
-  std::vector<Eigen::Vector2d> candidate_origins;
   double next_paint_s = 0.0;
   double next_chosen_s = 0.0;
   int candidate_moments = 0;
+  // The pipeline maps and plans in its odometry frame: world_from_local when the first path was
+  // planned, to draw it where it was in the world.
+  offroad::Pose2d first_path_world_from_local;
+  bool have_first_path_frame = false;
 };
 
 Figure make_figure(const offroad::sim::Scenario& s) {
@@ -149,17 +152,21 @@ Figure make_figure(const offroad::sim::Scenario& s) {
   return f;
 }
 
-// Copies the mapper's cost around the vehicle into the figure (cells it has evidence for).
+// Copies the mapper's cost around the vehicle into the figure (cells it has evidence for). The
+// map is in the pipeline's frame, the figure in the world's: world_from_local maps between them.
 template <typename Mapper>
-void paint_cost(Figure& f, const Mapper& mapper, const Eigen::Vector2d& at, double radius_m) {
+void paint_cost(Figure& f, const Mapper& mapper, const offroad::Pose2d& world_from_local, const Eigen::Vector2d& at,
+                double radius_m) {
   const offroad::CostView costs = mapper.cost_view();
   const offroad::GridGeometry& g = costs.geometry();
   const auto& certainty = mapper.certainty_filled();
+  const offroad::Pose2d local_from_world = offroad::inverse(world_from_local);
   for (int iy = 0; iy < f.geometry.height; ++iy) {
     for (int ix = 0; ix < f.geometry.width; ++ix) {
       const Eigen::Vector2d w = f.geometry.cell_center(ix, iy);
       if ((w - at).squaredNorm() > radius_m * radius_m) continue;
-      const Eigen::Vector2i c = g.cell_of(w.x(), w.y());
+      const Eigen::Vector2d l = offroad::transform_point(local_from_world, w);
+      const Eigen::Vector2i c = g.cell_of(l.x(), l.y());
       if (!g.contains(c.x(), c.y())) continue;
       const float cost = costs(c.x(), c.y());
       if (offroad::is_lethal(cost) || certainty(c.y(), c.x()) > 0.0f) f.cost(iy, ix) = cost;
@@ -254,11 +261,12 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
       const auto& path = p.path();
       const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
       std::fprintf(stderr,
-                   "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) status=%s v=%.2f w=%.2f astar=%s "
-                   "path_end=(%.1f,%.1f) clear=%.2f",
-                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.pose().x, p.pose().y,
-                   p.pose().yaw, offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
-                   offroad::to_string(path.status), end.x(), end.y(), car.clearance_m());
+                   "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) world_from_local=(%.2f,%.2f,%.3f) status=%s "
+                   "v=%.2f w=%.2f astar=%s path_end_local=(%.1f,%.1f) clear=%.2f",
+                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.world_pose().x, p.world_pose().y,
+                   p.world_pose().yaw, p.world_from_local().x, p.world_from_local().y, p.world_from_local().yaw,
+                   offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, offroad::to_string(path.status),
+                   end.x(), end.y(), car.clearance_m());
       if (p.has_sampler_result()) {
         const auto& r = p.sampler_result();
         std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
@@ -267,17 +275,23 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
       }
       std::fprintf(stderr, "\n");
     }
+    if (cmd.planned && !fig.have_first_path_frame && p.has_path()) {
+      fig.first_path_world_from_local = p.world_from_local();
+      fig.have_first_path_frame = true;
+    }
     if (t >= fig.next_paint_s && p.has_path()) {
       // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
       // lockstep loop (latency 1 control period) this wait changes nothing: the next step() would
       // have waited for the same map.
       if constexpr (kThreaded) p.wait_for_mapping();
-      paint_cost(fig, p.mapper(), at, 12.0);
+      paint_cost(fig, p.mapper(), p.world_from_local(), at, 12.0);
       fig.next_paint_s = t + 0.5;
     }
     if (cmd.sampled && p.reference_valid() && t >= fig.next_chosen_s) {
       std::vector<Eigen::Vector2d> line;
-      for (const auto& q : p.reference()) line.emplace_back(q.x, q.y);
+      for (const auto& q : p.reference()) {
+        line.push_back(offroad::transform_point(p.world_from_local(), Eigen::Vector2d(q.x, q.y)));
+      }
       fig.chosen.push_back(line);
       fig.next_chosen_s = t + 1.0;
     }
@@ -294,7 +308,7 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
         const double horizon = p.sampler().params().horizon_s;
         for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
           const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
-          line.emplace_back(q.x, q.y);
+          line.push_back(offroad::transform_point(p.world_from_local(), Eigen::Vector2d(q.x, q.y)));
         }
         fig.candidates.push_back(line);
       }
@@ -303,12 +317,16 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
   const offroad::examples::ClosedLoopResult r =
       offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
   if constexpr (kThreaded) pipeline.wait_for_mapping();
-  paint_cost(fig, pipeline.mapper(),
+  paint_cost(fig, pipeline.mapper(), pipeline.world_from_local(),
              r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
 
   std::filesystem::create_directories(args.out_dir);
   const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
-  write_figure(fig, scenario, pipeline.first_path(), r.driven, png);
+  std::vector<Eigen::Vector2d> first_path;
+  for (const Eigen::Vector2d& q : pipeline.first_path()) {
+    first_path.push_back(offroad::transform_point(fig.first_path_world_from_local, q));
+  }
+  write_figure(fig, scenario, first_path, r.driven, png);
 
   const auto& c = pipeline.counters();
   std::fprintf(

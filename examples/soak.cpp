@@ -292,9 +292,10 @@ int main(int argc, char** argv) {
         const offroad::Pose2d p = driver.true_pose();
         const offroad::Pose2d e = pipeline.fusion().pose();
         const Touched t = touched(worlds[world].world, driver.vehicle());
-        // What the map said at the obstacle's centre (pipeline frame): observed by a scan of the
-        // ring, and its cost.
-        const Eigen::Vector2d at = driver.placement().point(Eigen::Vector2d(t.x, t.y));
+        // What the map said at the obstacle's centre (the map's frame: the pipeline's world frame
+        // moved by world_from_local): observed by a scan of the ring, and its cost.
+        const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
+                                                            driver.placement().point(Eigen::Vector2d(t.x, t.y)));
         const offroad::GridGeometry& g = pipeline.mapper().geometry();
         const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
         const bool inside = g.contains(cell.x(), cell.y());

@@ -221,8 +221,12 @@ TEST(PipelineBigScan, TwoMillionPointsWithBadOnesMapWithoutAllocatingAndTheCycle
   ::testing::Test::RecordProperty("two_million_point_scan_ms", std::to_string(worst_ms));
 }
 
-TEST(PipelineBigJump, APoseJumpLongerThanTheMapClearsTheWholeMap) {
-  offroad::WarthogVlp32cPipeline p;
+TEST(PipelineBigJump, InTheWorldFrameAPoseJumpLongerThanTheMapClearsTheWholeMap) {
+  // The mapper sees the jump only when it maps in the world frame (in the default odometry frame
+  // the jump moves the goal instead: the next test).
+  offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params();
+  params.pipeline.map_frame = offroad::PipelineMapFrame::kWorld;
+  offroad::WarthogVlp32cPipeline p(params);
   offroad::PlanarModel::State x0;
   x0 << 0.0, 0.0, 0.0, 0.0, 0.0;
   p.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
@@ -242,7 +246,7 @@ TEST(PipelineBigJump, APoseJumpLongerThanTheMapClearsTheWholeMap) {
   // the cells observed, and their heights, are those of a pipeline that only ever saw this scan
   // at the new pose. (Certainty differs: the first scan is still one of the n held.)
   ASSERT_TRUE(p.add_scan(2.0, scan));
-  offroad::WarthogVlp32cPipeline fresh;
+  offroad::WarthogVlp32cPipeline fresh(params);
   fresh.fusion().reset(2.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
   ASSERT_TRUE(fresh.add_scan(2.0, scan));
   const auto& a = p.mapper().fused();
@@ -260,6 +264,40 @@ TEST(PipelineBigJump, APoseJumpLongerThanTheMapClearsTheWholeMap) {
   // The map now sits around the sensor, 0.3 m ahead of the base.
   EXPECT_NEAR(a.geometry.cell_center(256, 256).x(), 1000.3, 0.2);
   EXPECT_NEAR(a.geometry.cell_center(256, 256).y(), -500.0, 0.2);
+}
+
+TEST(PipelineBigJump, InTheOdometryFrameAPoseJumpKeepsTheMapAndMovesTheGoal) {
+  // The estimate jumps 1 km (a re-initialisation after a GPS outage) while the vehicle stands:
+  // the map around it is still right, so it stays; the world goal moves by the jump instead.
+  offroad::WarthogVlp32cPipeline p;  // map_frame = kOdometry
+  offroad::PlanarModel::State x0;
+  x0 << 0.0, 0.0, 0.0, 0.0, 0.0;
+  p.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
+  p.set_goal({10.0, 0.0});
+  std::size_t bad = 0;
+  const auto scan = big_scan(3, 50000, bad);
+  ASSERT_TRUE(p.add_scan(0.0, scan));
+  p.step(0.0);
+  const auto origin_gx = p.mapper().fused().geometry.origin_gx;
+  const auto origin_gy = p.mapper().fused().geometry.origin_gy;
+  const auto observed_before = (p.mapper().fused().certainty.array() > 0.0f).count();
+  ASSERT_GT(observed_before, 10000);
+  x0 << 1000.0, -500.0, 0.0, 0.0, 0.0;
+  p.fusion().reset(1.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
+  ASSERT_TRUE(p.add_scan(1.0, scan));
+  const auto cmd = p.step(1.0);
+  EXPECT_TRUE(std::isfinite(cmd.speed_mps) && std::isfinite(cmd.yaw_rate_radps));
+  EXPECT_EQ(p.mapper().fused().geometry.origin_gx, origin_gx);
+  EXPECT_EQ(p.mapper().fused().geometry.origin_gy, origin_gy);
+  EXPECT_GE((p.mapper().fused().certainty.array() > 0.0f).count(), observed_before);
+  EXPECT_NEAR(p.pose().x, 0.0, 1e-9);
+  EXPECT_NEAR(p.pose().y, 0.0, 1e-9);
+  EXPECT_NEAR(p.world_from_local().x, 1000.0, 1e-9);
+  EXPECT_NEAR(p.world_from_local().y, -500.0, 1e-9);
+  EXPECT_NEAR((p.local_goal() - Eigen::Vector2d(-990.0, 500.0)).norm(), 0.0, 1e-9);
+  // A* projects the far goal onto the map (bad-input row "goal at 1e9 m").
+  ASSERT_TRUE(p.has_path());
+  EXPECT_TRUE(p.path().goal_projected);
 }
 
 TEST(PipelineEmptyScan, AFirstScanWithoutDataIsNoMap) {

@@ -65,6 +65,7 @@ TEST(WarthogParamsFile, TheExampleFileIsThePresetAndNamesEveryField) {
   scrambled.mapper.grid.size_cells = 64;
   scrambled.mapper.cost_map.inflation.robot_radius_m = 0.1;
   scrambled.pipeline.astar.heuristic = offroad::AStarHeuristic::Zero;
+  scrambled.pipeline.map_frame = offroad::PipelineMapFrame::kWorld;
   scrambled.pipeline.tracker.solver.max_iterations = 3;
   scrambled.pipeline.fusion.gps_antenna_offset_m = Eigen::Vector2d(1.0, 2.0);
   scrambled.pipeline.base_from_sensor = Eigen::Isometry3d::Identity();
@@ -88,6 +89,7 @@ TEST(WarthogParamsFile, AFileChangesOnlyWhatItNames) {
       "[mapper]\ngrid.size_cells = 256\ncost_map.inflation.robot_radius_m = 0.8\nlethal_slope = inf\r\n"
       "[astar]\nheuristic = octile\nmax_expansions = 0\n[tracker]\nsolver.max_iterations = 5\n"
       "[fusion]\ngps_antenna_offset_m = 0.25, -0.1\n[pipeline]\ncontroller = pure_pursuit\nspeed_mps = 4\n"
+      "map_frame = world\n"
       "base_from_sensor = 0 -1 0 0.5  1 0 0 0  0 0 1 1.5\n");
   EXPECT_EQ(w.mapper.grid.size_cells, 256);
   EXPECT_EQ(w.mapper.cost_map.inflation.robot_radius_m, 0.8);
@@ -97,6 +99,7 @@ TEST(WarthogParamsFile, AFileChangesOnlyWhatItNames) {
   EXPECT_EQ(w.pipeline.tracker.solver.max_iterations, 5);
   EXPECT_EQ(w.pipeline.fusion.gps_antenna_offset_m, Eigen::Vector2d(0.25, -0.1));
   EXPECT_EQ(w.pipeline.controller, offroad::PipelineController::kPurePursuit);
+  EXPECT_EQ(w.pipeline.map_frame, offroad::PipelineMapFrame::kWorld);
   EXPECT_EQ(w.pipeline.speed_mps, 4.0);
   EXPECT_EQ(w.pipeline.base_from_sensor.translation(), Eigen::Vector3d(0.5, 0.0, 1.5));
   EXPECT_EQ(w.pipeline.base_from_sensor.linear()(0, 1), -1.0);
@@ -106,7 +109,7 @@ TEST(WarthogParamsFile, AFileChangesOnlyWhatItNames) {
   ASSERT_EQ(got.size(), preset.size());
   int changed = 0;
   for (std::size_t i = 0; i < got.size(); ++i) changed += got[i] != preset[i] ? 1 : 0;
-  EXPECT_EQ(changed, 10);  // the ten keys the file names
+  EXPECT_EQ(changed, 11);  // the eleven keys the file names
 }
 
 TEST(WarthogParamsFile, ValidateCatchesOutOfRangeValuesWithFieldAndLine) {

@@ -1,5 +1,6 @@
 // Pipeline<Mapper> on a hand-made cost map: rate scheduling, on-demand re-planning, goal
-// projection, arrival, and the safe stop when no trajectory is feasible.
+// projection, arrival, the safe stop when no trajectory is feasible, and the frames: a GPS
+// correction moves the goal in the odometry frame and the map in the world frame.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -10,6 +11,7 @@
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
+#include "offroad/core/pose2.hpp"
 #include "offroad/pipeline/pipeline.hpp"
 
 namespace {
@@ -315,6 +317,78 @@ TEST(Pipeline, PlacesTheScanWithTheEstimatedPoseAndTheMount) {
   EXPECT_NEAR(t.x(), 5.0f, 1e-5f);  // 0.3 m forward = +y when facing +y
   EXPECT_NEAR(t.y(), -1.7f, 1e-5f);
   EXPECT_NEAR(t.z(), 1.33f, 1e-5f);
+}
+
+/// Drives the estimate straight along +x at 1 m/s from (0, 0) (odometry only, a large initial
+/// position variance), one scan and step per 1/30 s, with a GPS fix 0.5 m to the left at t = 1 s;
+/// returns the pipeline after t = 1.5 s.
+void drive_with_a_gps_correction(TestPipeline& p) {
+  offroad::PlanarModel::State x0;
+  x0 << 0.0, 0.0, 0.0, 1.0, 0.0;
+  offroad::PlanarModel::Covariance p0 = offroad::PlanarModel::Covariance::Identity() * 1e-4;
+  p0(0, 0) = p0(1, 1) = 1.0;
+  p.fusion().reset(0.0, x0, p0);
+  p.set_goal({15.0, 0.0});
+  for (int k = 0; k <= 45; ++k) {
+    const double t = k / 30.0;
+    p.fusion().add_odometry(t, 1.0, 0.0, Eigen::Matrix2d::Identity() * 1e-6);
+    if (k == 30) p.fusion().add_gps(t, Eigen::Vector2d(1.0, 0.5), Eigen::Matrix2d::Identity() * 1e-4);
+    p.add_scan(t, kNoPoints);
+    p.step(t);
+  }
+}
+
+TEST(Pipeline, AGpsCorrectionMovesTheGoalNotTheMap) {
+  // map_frame = kOdometry; no hysteresis, so that the last plan's path is the one taken (with it,
+  // the old path to within 2 m of the same end is kept while it is not 15 % dearer).
+  PipelineParams params;
+  params.replan_hysteresis = 0.0;
+  TestPipeline p(params);
+  drive_with_a_gps_correction(p);
+  // The world estimate took the fix (about 0.5 m to the left) ...
+  const double jump = p.world_pose().y;
+  ASSERT_GT(jump, 0.45);
+  EXPECT_NEAR(p.world_pose().x, 1.5, 0.02);
+  // ... the map's frame did not: the scans and the vehicle stay on the line y = 0 they were on ...
+  EXPECT_NEAR(p.pose().x, 1.5, 1e-6);
+  EXPECT_NEAR(p.pose().y, 0.0, 1e-6);
+  EXPECT_NEAR(p.mapper().last_pose.translation().y(), 0.0f, 1e-5f);
+  EXPECT_NEAR(p.mapper().last_pose.translation().x(), 1.5f, 1e-5f);
+  // ... and the goal moved by the correction instead, where A* now plans to.
+  const Eigen::Vector2d world_of_vehicle = offroad::transform_point(p.world_from_local(), {p.pose().x, p.pose().y});
+  EXPECT_NEAR(world_of_vehicle.x(), p.world_pose().x, 1e-9);
+  EXPECT_NEAR(world_of_vehicle.y(), p.world_pose().y, 1e-9);
+  EXPECT_NEAR(p.local_goal().y(), -jump, 0.02);
+  EXPECT_EQ(*p.goal(), Eigen::Vector2d(15.0, 0.0));  // the goal the caller gave stays as given
+  ASSERT_TRUE(p.has_path());
+  EXPECT_LT((p.path().points.back() - p.local_goal()).norm(), 0.2);  // the goal's cell centre
+}
+
+TEST(Pipeline, InTheWorldFrameAGpsCorrectionMovesTheMap) {
+  PipelineParams params;
+  params.map_frame = offroad::PipelineMapFrame::kWorld;
+  TestPipeline p(params);
+  drive_with_a_gps_correction(p);
+  const double jump = p.world_pose().y;
+  ASSERT_GT(jump, 0.45);
+  EXPECT_EQ(p.pose().y, jump);                                                           // the map's frame is the world
+  EXPECT_NEAR(p.mapper().last_pose.translation().y(), static_cast<float>(jump), 1e-5f);  // the scan jumped
+  EXPECT_EQ(p.local_goal(), Eigen::Vector2d(15.0, 0.0));
+  EXPECT_EQ(p.world_from_local().x, 0.0);
+  EXPECT_EQ(p.world_from_local().y, 0.0);
+  EXPECT_EQ(p.world_from_local().yaw, 0.0);
+}
+
+TEST(Pipeline, ClearAnchorsTheOdometryFrameOnTheWorldEstimateAgain) {
+  TestPipeline p;
+  drive_with_a_gps_correction(p);
+  ASSERT_GT(p.world_from_local().y, 0.45);
+  p.clear();
+  p.add_scan(1.6, kNoPoints);
+  p.step(1.6);
+  EXPECT_NEAR(p.pose().y, p.world_pose().y, 1e-12);
+  EXPECT_NEAR(p.world_from_local().y, 0.0, 1e-12);
+  EXPECT_NEAR((p.local_goal() - Eigen::Vector2d(15.0, 0.0)).norm(), 0.0, 1e-9);
 }
 
 TEST(Pipeline, ValidateNamesTheField) {

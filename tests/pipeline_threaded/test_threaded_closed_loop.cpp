@@ -51,7 +51,9 @@ TEST(ThreadedClosedLoop, ConesArrivesWithoutCollision) {
   EXPECT_LT(r.path_m, 50.0);
   EXPECT_LT(r.max_position_error_m, 1.0);
   EXPECT_EQ(pipeline.counters().samples_infeasible, 0u);
-  // Lockstep: every scan mapped, every snapshot used, and A* ran on the mapping thread.
+  // Lockstep: every scan mapped, every snapshot used, and A* ran on the mapping thread (the loop
+  // may stop on arrival before it waits for the last scan's map).
+  pipeline.wait_for_mapping();
   EXPECT_EQ(pipeline.stats().scans_dropped, 0u);
   EXPECT_EQ(pipeline.stats().snapshots_skipped, 0u);
   EXPECT_EQ(pipeline.counters().scans_mapped, pipeline.stats().scans_submitted);

@@ -208,6 +208,41 @@ TEST(ThreadedPipeline, MapsOnItsOwnThreadAndPlansOnTheScanPose) {
   EXPECT_EQ(p.counters().plans, 1u);
 }
 
+TEST(ThreadedPipeline, AGpsCorrectionMovesTheGoalNotTheMap) {
+  // Straight along +x at 1 m/s (odometry only, a large initial position variance), a GPS fix
+  // 0.5 m to the left at t = 1 s; lockstep (every scan mapped before the next step).
+  TestPipeline p(params_without_hysteresis());
+  offroad::PlanarModel::State x0;
+  x0 << 0.0, 0.0, 0.0, 1.0, 0.0;
+  offroad::PlanarModel::Covariance p0 = offroad::PlanarModel::Covariance::Identity() * 1e-4;
+  p0(0, 0) = p0(1, 1) = 1.0;
+  p.fusion().reset(0.0, x0, p0);
+  p.set_goal({9.0, 0.0});
+  for (int k = 0; k <= 45; ++k) {
+    const double t = k / 30.0;
+    p.fusion().add_odometry(t, 1.0, 0.0, Eigen::Matrix2d::Identity() * 1e-6);
+    if (k == 30) p.fusion().add_gps(t, Eigen::Vector2d(1.0, 0.5), Eigen::Matrix2d::Identity() * 1e-4);
+    if (p.add_scan(t, kOnePoint)) p.wait_for_mapping();
+    p.step(t);
+  }
+  const double jump = p.world_pose().y;
+  ASSERT_GT(jump, 0.45);
+  // The scan was placed, and A* started, on the line y = 0 of the map's frame ...
+  const PipelineSnapshot& s = p.snapshot();
+  EXPECT_DOUBLE_EQ(s.scan_time_s, 1.5);
+  EXPECT_NEAR(s.scan_pose.x, 1.5, 1e-6);
+  EXPECT_NEAR(s.scan_pose.y, 0.0, 1e-6);
+  EXPECT_NEAR(p.pose().y, 0.0, 1e-6);
+  // ... towards the world goal moved by the scan's world_from_local.
+  // (world_from_local also turns by the yaw the fix corrected through its correlation with y, a
+  // few 1e-5 rad, so its y is the jump to within that times x = 1.5 m.)
+  EXPECT_NEAR(s.scan_world_from_local.y, jump, 1e-3);
+  EXPECT_NEAR(p.world_from_local().y, jump, 1e-3);
+  EXPECT_NEAR(p.local_goal().y(), -jump, 0.02);
+  ASSERT_TRUE(s.has_path);
+  EXPECT_LT((s.path.points.back() - p.local_goal()).norm(), 0.2);  // the goal's cell centre
+}
+
 TEST(ThreadedPipeline, StepNeverWaitsForTheMapper) {
   StampMapper m;
   m.hold = std::make_shared<std::atomic<bool>>(false);

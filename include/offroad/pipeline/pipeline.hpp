@@ -3,8 +3,10 @@
 /// `Pipeline<Mapper, N>`: the paper's whole loop composed from its components — lidar scans into a
 /// cost map (any Mapper, e.g. TerrainMapper), A* on it towards a world goal, the arc-segment
 /// sampler against a pure-pursuit target on the A* path, iLQR tracking of the chosen trajectory,
-/// and the planar EKF for the pose every stage uses. Single-threaded and clocked by the caller:
-/// `add_scan()` at the sensor rate, `step(t)` at the control rate; each stage runs when it is due.
+/// and the planar EKF for the pose every stage uses. Mapping, planning and control work in a smooth
+/// odometry frame kept beside the EKF's world estimate (PipelineMapFrame); the goal is in the
+/// world. Single-threaded and clocked by the caller: `add_scan()` at the sensor rate, `step(t)` at
+/// the control rate; each stage runs when it is due.
 /// No component owns another; the pipeline owns one of each and the buffers between them, all
 /// allocated at construction or on first use, so a cycle allocates nothing after warm-up.
 
@@ -27,6 +29,7 @@
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/pose2.hpp"
+#include "offroad/estimation/odometry_frame.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/planning/arc_segment_sampler.hpp"
 #include "offroad/planning/astar_grid.hpp"
@@ -38,6 +41,17 @@ namespace offroad {
 enum class PipelineController : std::uint8_t {
   kSampler,      ///< the paper: arc-segment sampler at sampler_rate_hz, iLQR tracking at control_rate_hz
   kPurePursuit,  ///< the paper's baseline: pure pursuit of the A* path (lookahead T * V_max)
+};
+
+/// The frame the map, the A* path, the sampler's trajectories and the tracker's reference live in.
+enum class PipelineMapFrame : std::uint8_t {
+  /// A smooth local frame (REP-105's `odom`, see OdometryFrame): the EKF's speed and yaw rate
+  /// integrated, so a GPS correction moves the goal (given in the world) instead of moving the
+  /// vehicle against the map it has built. The default.
+  kOdometry,
+  /// The EKF's world estimate itself, jumps included (for perfect localization, or a map shared
+  /// with other world-frame consumers).
+  kWorld,
 };
 
 /// What the last step() did.
@@ -99,6 +113,7 @@ struct PipelineParams {
   /// this many times before the pipeline stops.
   int slow_down_attempts = 2;
   PipelineController controller = PipelineController::kSampler;
+  PipelineMapFrame map_frame = PipelineMapFrame::kOdometry;
   /// Lidar in the base frame (base_footprint: ground point under the vehicle centre).
   Eigen::Isometry3d base_from_sensor = Eigen::Isometry3d::Identity();
   AStarGridParams astar;
@@ -124,6 +139,8 @@ struct PipelineParams {
             "replan_hysteresis", "must be in [0, 1)");
     require(slow_down_attempts >= 0, "slow_down_attempts", "must be >= 0");
     require(controller == PipelineController::kSampler || controller == PipelineController::kPurePursuit, "controller",
+            "unknown value");
+    require(map_frame == PipelineMapFrame::kOdometry || map_frame == PipelineMapFrame::kWorld, "map_frame",
             "unknown value");
     require(base_from_sensor.matrix().allFinite(), "base_from_sensor", "must be finite");
     astar.validate();
@@ -206,6 +223,41 @@ inline double pipeline_advance(double next, double now, double period) {
   while (next <= now + kPipelineTimeEps) next += period;
   return next;
 }
+
+/// The pose at one moment in both frames (see PipelineMapFrame).
+struct PipelinePose {
+  Pose2d local;             ///< in the map's frame: what mapping, A*, the sampler and the tracker use
+  Pose2d world;             ///< the EKF's estimate
+  Pose2d world_from_local;  ///< world = compose(world_from_local, local); identity for kWorld
+};
+
+/// Where the vehicle is, in the map's frame and in the world: the EKF's estimate at a time, and
+/// the odometry frame kept beside it. Owned by the thread that calls add_scan() and step().
+class PipelineFrames {
+ public:
+  explicit PipelineFrames(PipelineMapFrame frame) : frame_(frame) {}
+
+  /// The estimate at t_s (PlanarFusion::predicted: the newest state when t_s is older), and in
+  /// kOdometry the local frame advanced to it.
+  PipelinePose at(const PlanarFusion& fusion, double t_s) {
+    const PlanarEstimate e = fusion.predicted(t_s);
+    PipelinePose p;
+    p.world = {e.x[PlanarModel::kX], e.x[PlanarModel::kY], e.x[PlanarModel::kYaw]};
+    if (frame_ == PipelineMapFrame::kWorld) {
+      p.local = p.world;
+      return p;
+    }
+    p.local = odometry_.update(e);
+    p.world_from_local = compose(p.world, inverse(p.local));
+    return p;
+  }
+  /// The next at() anchors the local frame on the world estimate again (the map was cleared).
+  void reset() { odometry_.reset(); }
+
+ private:
+  PipelineMapFrame frame_;
+  OdometryFrame odometry_;
+};
 
 /// The planning half of a pipeline: A* towards the goal on a cost map, the hysteresis that keeps
 /// a still-valid path, and the check that a new map invalidates the path. Owned by Pipeline (one
@@ -515,7 +567,9 @@ class PipelineFollower {
 }  // namespace detail
 
 /// The composed pipeline. `Mapper` needs `update(points, const Eigen::Isometry3f& sensor_to_world)`,
-/// `cost_view()` (a CostView in world placement) and `clear()`; TerrainMapper is the library's.
+/// `cost_view()` (a CostView placed in the same frame) and `clear()`; TerrainMapper is the library's.
+/// The frame the mapper sees is PipelineParams::map_frame: by default the odometry frame, which
+/// differs from the world by world_from_local().
 /// `N` is the tracker's maximum horizon in control steps (90 = 3 s at 30 Hz, the sampler's T).
 /// Everything runs on the caller's thread; ThreadedPipeline (threaded_pipeline.hpp) runs the same
 /// stages with mapping and A* on a thread of their own.
@@ -529,7 +583,8 @@ class Pipeline {
         mapper_(std::move(mapper)),
         planner_(params_, mapper_.cost_view()),
         follower_(params_),
-        fusion_(params_.fusion) {}
+        fusion_(params_.fusion),
+        frames_(params_.map_frame) {}
 
   /// Builds the mapper in place from `mapper_args` (for mappers that are not movable).
   template <typename... MapperArgs>
@@ -538,7 +593,8 @@ class Pipeline {
         mapper_(std::forward<MapperArgs>(mapper_args)...),
         planner_(params_, mapper_.cost_view()),
         follower_(params_),
-        fusion_(params_.fusion) {}
+        fusion_(params_.fusion),
+        frames_(params_.map_frame) {}
 
   // The last sampler result is referenced by pointer into the sampler: not copyable.
   Pipeline(const Pipeline&) = delete;
@@ -556,7 +612,8 @@ class Pipeline {
   const Tracker& tracker() const { return follower_.tracker(); }
 
   /// Sets the goal (world x, y; may lie far outside the map: A* projects it onto the map's
-  /// closest cell) and forces a re-plan at the next step().
+  /// closest cell) and forces a re-plan at the next step(). Each plan moves it into the map's
+  /// frame with the world_from_local() of its moment (PipelineMapFrame).
   void set_goal(const Eigen::Vector2d& goal_xy) {
     require(goal_xy.allFinite(), "goal_xy", "must be finite");
     goal_ = goal_xy;
@@ -565,10 +622,10 @@ class Pipeline {
   }
   const std::optional<Eigen::Vector2d>& goal() const { return goal_; }
 
-  /// One scan (points in the sensor frame at time t_s): placed with the EKF's pose at t_s (the
-  /// estimate, as on the robot), roll and pitch from the IMU passthrough and the caller's base
-  /// height (the planar filter has no z). Returns false when the scan was skipped (too soon after
-  /// the previous one, or the filter is not initialised).
+  /// One scan (points in the sensor frame at time t_s): placed with the estimated pose at t_s in
+  /// the map's frame (PipelineMapFrame: by default the odometry frame), roll and pitch from the IMU passthrough and the
+  /// caller's base height (the planar filter has no z). Returns false when the scan was skipped (too soon after the
+  /// previous one, or the filter is not initialised).
   template <typename Points>
   bool add_scan(double t_s, const Points& points, double base_z_m = 0.0) {
     if (!fusion_.initialized() || !std::isfinite(t_s) || t_s + kTimeEps < next_map_t_) {
@@ -577,7 +634,7 @@ class Pipeline {
     }
     next_map_t_ = detail::pipeline_advance(next_map_t_, t_s, 1.0 / params_.mapping_rate_hz);
     const auto t0 = Clock::now();
-    const Pose2d pose = estimated_pose(t_s);
+    const Pose2d pose = frames_.at(fusion_, t_s).local;
     const Eigen::Isometry3d world_from_base =
         PlanarFusion::pose3(pose.x, pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), pose.yaw);
     const Eigen::Isometry3f world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
@@ -603,8 +660,13 @@ class Pipeline {
     if (!has_map_ || !fusion_.initialized() || !std::isfinite(t_s)) {
       return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     }
-    pose_ = estimated_pose(t_s);
-    if ((Eigen::Vector2d(pose_.x, pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
+    const detail::PipelinePose now = frames_.at(fusion_, t_s);
+    pose_ = now.local;
+    world_pose_ = now.world;
+    world_from_local_ = now.world_from_local;
+    local_goal_ = transform_point(inverse(world_from_local_), *goal_);
+    // Arrival is a place in the world: the world estimate against the world goal.
+    if ((Eigen::Vector2d(world_pose_.x, world_pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
       return follower_.stop(cmd, PipelineStatus::kArrived);
     }
     if (replan_requested_ || t_s + kTimeEps >= next_plan_t_) {
@@ -612,13 +674,15 @@ class Pipeline {
       cmd.planned = true;
     }
     if (!planner_.has_path()) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, *goal_, t_s, counters_,
-                            times_);
+    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, local_goal_, t_s,
+                            counters_, times_);
   }
 
-  /// Forgets the map, the path and the reference (the goal and the EKF stay).
+  /// Forgets the map, the path and the reference (the goal and the EKF stay); the odometry frame
+  /// is anchored on the world estimate again at the next scan or step.
   void clear() {
     mapper_.clear();
+    frames_.reset();
     has_map_ = false;
     planner_.forget_path();
     follower_.clear();
@@ -626,8 +690,15 @@ class Pipeline {
   }
 
   // ---- what the last cycles did (for tools, plots and tests) ---------------------------------------
-  /// Pose estimate used by the last step().
+  /// Pose estimate used by the last step(), in the map's frame (PipelineMapFrame): the frame of
+  /// the map, path(), first_path(), sampler_result() and reference().
   const Pose2d& pose() const { return pose_; }
+  /// The EKF's world estimate at the last step(), and world_from_local at that moment
+  /// (world = compose(world_from_local(), local); identity for PipelineMapFrame::kWorld).
+  const Pose2d& world_pose() const { return world_pose_; }
+  const Pose2d& world_from_local() const { return world_from_local_; }
+  /// The goal in the map's frame at the last step() (goal() is in the world).
+  const Eigen::Vector2d& local_goal() const { return local_goal_; }
   /// The last A* result. Its `points` are what the sampler and pure pursuit follow; after a re-plan
   /// that the hysteresis did not take (counters().plans_kept), `points` is the kept old path and the
   /// other fields describe the search that was not taken.
@@ -653,11 +724,6 @@ class Pipeline {
     return p;
   }
 
-  Pose2d estimated_pose(double t_s) const {
-    const PlanarEstimate e = fusion_.predicted(t_s);
-    return {e.x[PlanarModel::kX], e.x[PlanarModel::kY], e.x[PlanarModel::kYaw]};
-  }
-
   void plan(double t_s) {
     const auto t0 = Clock::now();
     next_plan_t_ = detail::pipeline_advance(next_plan_t_, t_s, 1.0 / params_.astar_rate_hz);
@@ -665,7 +731,7 @@ class Pipeline {
     if (on_demand) ++counters_.replans_on_demand;
     replan_requested_ = false;
     replan_on_demand_ = false;
-    planner_.plan(mapper_.cost_view(), pose_, *goal_, on_demand, counters_);
+    planner_.plan(mapper_.cost_view(), pose_, local_goal_, on_demand, counters_);
     times_.plan_ms = detail::pipeline_ms_since(t0);
   }
 
@@ -674,9 +740,13 @@ class Pipeline {
   detail::PipelinePlanner planner_;
   detail::PipelineFollower<N> follower_;
   PlanarFusion fusion_;
+  detail::PipelineFrames frames_;
 
   std::optional<Eigen::Vector2d> goal_;
+  Eigen::Vector2d local_goal_ = Eigen::Vector2d::Zero();
   Pose2d pose_;
+  Pose2d world_pose_;
+  Pose2d world_from_local_;
   double next_map_t_ = -std::numeric_limits<double>::infinity();
   double next_plan_t_ = -std::numeric_limits<double>::infinity();
   bool has_map_ = false;

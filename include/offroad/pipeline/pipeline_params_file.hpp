@@ -142,6 +142,8 @@ inline void bind_pipeline_params(ParamsBinding& b, PipelineParams& p) {
     b.add(s, "slow_down_attempts", p.slow_down_attempts);
     b.add_enum(s, "controller", p.controller,
                {{"sampler", PipelineController::kSampler}, {"pure_pursuit", PipelineController::kPurePursuit}});
+    b.add_enum(s, "map_frame", p.map_frame,
+               {{"odometry", PipelineMapFrame::kOdometry}, {"world", PipelineMapFrame::kWorld}});
     // The lidar mount as the 3 x 4 matrix [R | t], row by row (lossless; R must be a rotation).
     b.add_custom(
         s, "base_from_sensor",

@@ -12,20 +12,21 @@
 ///  caller's thread (sensors, control timer)          mapping thread (owned by the pipeline)
 ///  ─────────────────────────────────────────          ──────────────────────────────────────
 ///  fusion().add_*(...)  (EKF, caller's thread only)
-///  add_scan(t, pts) ─ pose = EKF(t), copy points ─► [scan triple buffer] ─► mapper.update(pose)
+///  add_scan(t, pts) ─ pose = local(EKF(t)), copy ─► [scan triple buffer] ─► mapper.update(pose)
 ///                                                                          invalidated? -> A*
 ///                                                                          A* due (5 Hz)? -> A*
 ///  step(t) ◄─ newest snapshot ◄── [snapshot triple buffer] ◄─ copy cost map + path, sequence++
-///   sampler (30 Hz) + iLQR on the snapshot's map and path, pose = EKF(t)
+///   sampler (30 Hz) + iLQR on the snapshot's map and path, pose = local(EKF(t))
 /// ```
 ///
 /// Threading contract: every public member function is called from ONE thread (the caller's; the
 /// same one that feeds fusion()). The EKF therefore lives on that thread only: add_scan() computes
-/// the scan's pose there and passes it with the points, so the mapping thread never reads the EKF.
-/// A* starts from that scan pose. Everything (three scan slots, three snapshots, the thread) is
-/// allocated at construction; a cycle allocates nothing after warm-up on either thread (a scan
-/// larger than any before, or a longer path than any before, grows its slot once). The
-/// destructor stops and joins the thread.
+/// the scan's pose there (in the map's frame, PipelineMapFrame) and passes it with the points and
+/// world_from_local, so the mapping thread never reads the EKF. A* starts from that scan pose
+/// towards the goal moved into the map's frame with that scan's world_from_local. Everything (three scan slots, three
+/// snapshots, the thread) is allocated at construction; a cycle allocates nothing after warm-up on either thread (a
+/// scan larger than any before, or a longer path than any before, grows its slot once). The destructor stops and joins
+/// the thread.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -70,8 +71,9 @@ struct PipelineSnapshot {
   bool mapped = false;   ///< this snapshot's map holds a scan the previous snapshot did not
   bool planned = false;  ///< A* ran on this snapshot's map
   bool has_path = false;
-  double scan_time_s = 0.0;  ///< time of the newest scan in the map
-  Pose2d scan_pose;          ///< pose the newest scan was placed with (and A* started from)
+  double scan_time_s = 0.0;      ///< time of the newest scan in the map
+  Pose2d scan_pose;              ///< pose the newest scan was placed with (and A* started from), map frame
+  Pose2d scan_world_from_local;  ///< world_from_local at that scan (PipelineMapFrame)
   /// Copy of the mapper's cost_view() after the newest scan.
   GridGeometry geometry;
   GridArray<float> costs;
@@ -119,6 +121,7 @@ class ThreadedPipeline {
         planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion),
+        frames_(params_.map_frame),
         scans_(&ThreadedPipeline::scan_slot),
         snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
     start();
@@ -132,6 +135,7 @@ class ThreadedPipeline {
         planner_(params_, mapper_.cost_view()),
         follower_(params_),
         fusion_(params_.fusion),
+        frames_(params_.map_frame),
         scans_(&ThreadedPipeline::scan_slot),
         snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
     start();
@@ -203,7 +207,9 @@ class ThreadedPipeline {
     next_map_t_ = detail::pipeline_advance(next_map_t_, t_s, 1.0 / params_.mapping_rate_hz);
     ScanSlot& slot = scans_.back();
     slot.t_s = t_s;
-    slot.pose = estimated_pose(t_s);
+    const detail::PipelinePose at = frames_.at(fusion_, t_s);
+    slot.pose = at.local;
+    slot.world_from_local = at.world_from_local;
     const Eigen::Isometry3d world_from_base =
         PlanarFusion::pose3(slot.pose.x, slot.pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), slot.pose.yaw);
     slot.world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
@@ -242,8 +248,13 @@ class ThreadedPipeline {
     if (!s.has_map || s.clear_version != clear_version_ || !fusion_.initialized() || !std::isfinite(t_s)) {
       return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     }
-    pose_ = estimated_pose(t_s);
-    if ((Eigen::Vector2d(pose_.x, pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
+    const detail::PipelinePose now = frames_.at(fusion_, t_s);
+    pose_ = now.local;
+    world_pose_ = now.world;
+    world_from_local_ = now.world_from_local;
+    local_goal_ = transform_point(inverse(world_from_local_), *goal_);
+    // Arrival is a place in the world (as in Pipeline::step()).
+    if ((Eigen::Vector2d(world_pose_.x, world_pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
       return follower_.stop(cmd, PipelineStatus::kArrived);
     }
     if (s.counters.plans > plans_reported_) {
@@ -253,7 +264,7 @@ class ThreadedPipeline {
     // A path planned for an older goal is not followed.
     if (s.goal_version != goal_version_) return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     if (!s.has_path) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, s.cost_view(), PathView(s.path.points), pose_, *goal_, t_s, counters_, times_);
+    return follower_.follow(cmd, s.cost_view(), PathView(s.path.points), pose_, local_goal_, t_s, counters_, times_);
   }
 
   /// Forgets the map, the path and the reference (the goal and the EKF stay). The control side
@@ -262,6 +273,7 @@ class ThreadedPipeline {
   void clear() {
     ++clear_version_;
     follower_.clear();
+    frames_.reset();
     {
       const std::lock_guard<std::mutex> lock(mutex_);
       request_.clear_version = clear_version_;
@@ -273,8 +285,12 @@ class ThreadedPipeline {
   // ---- what the last cycles did (caller's thread; from the snapshot in use) --------------------
   /// The snapshot step() uses (valid until the next step() / wait_for_mapping()).
   const PipelineSnapshot& snapshot() const { return snapshots_.front(); }
-  /// Pose estimate used by the last step().
+  /// Pose estimate used by the last step(), in the map's frame; the world estimate, the
+  /// transform between them and the goal in the map's frame at that step (see Pipeline::pose()).
   const Pose2d& pose() const { return pose_; }
+  const Pose2d& world_pose() const { return world_pose_; }
+  const Pose2d& world_from_local() const { return world_from_local_; }
+  const Eigen::Vector2d& local_goal() const { return local_goal_; }
   /// The snapshot's A* result (see Pipeline::path()).
   const AStarResult& path() const { return snapshots_.front().path; }
   bool has_path() const { return snapshots_.front().has_path; }
@@ -296,7 +312,8 @@ class ThreadedPipeline {
 
   struct ScanSlot {
     double t_s = 0.0;
-    Pose2d pose;
+    Pose2d pose;  ///< map frame
+    Pose2d world_from_local;
     Eigen::Isometry3f world_from_sensor = Eigen::Isometry3f::Identity();
     std::uint64_t clear_version = 0;
     std::vector<Eigen::Vector3f> points;
@@ -346,11 +363,6 @@ class ThreadedPipeline {
       e = error_;
     }
     std::rethrow_exception(e);
-  }
-
-  Pose2d estimated_pose(double t_s) const {
-    const PlanarEstimate e = fusion_.predicted(t_s);
-    return {e.x[PlanarModel::kX], e.x[PlanarModel::kY], e.x[PlanarModel::kYaw]};
   }
 
   /// Caller's thread: the newest snapshot becomes front(); merges its counters and times.
@@ -424,6 +436,7 @@ class ThreadedPipeline {
       if (!updated) ++m_counters_.scans_without_data;
       m_scan_t_ = scan.t_s;
       m_scan_pose_ = scan.pose;
+      m_scan_world_from_local_ = scan.world_from_local;
       if (planner_.has_path() && planner_.invalidated(mapper_.cost_view(), m_scan_pose_)) {
         m_replan_requested_ = true;
         m_replan_on_demand_ = true;
@@ -439,7 +452,9 @@ class ThreadedPipeline {
       if (on_demand) ++m_counters_.replans_on_demand;
       m_replan_requested_ = false;
       m_replan_on_demand_ = false;
-      planner_.plan(mapper_.cost_view(), m_scan_pose_, *m_goal_, on_demand, m_counters_);
+      // The world goal in the map's frame as of the newest scan.
+      const Eigen::Vector2d goal = transform_point(inverse(m_scan_world_from_local_), *m_goal_);
+      planner_.plan(mapper_.cost_view(), m_scan_pose_, goal, on_demand, m_counters_);
       m_path_map_sequence_ = m_map_sequence_;
       m_times_.plan_ms = detail::pipeline_ms_since(t0);
       planned = true;
@@ -458,6 +473,7 @@ class ThreadedPipeline {
     b.has_path = planner_.has_path();
     b.scan_time_s = m_scan_t_;
     b.scan_pose = m_scan_pose_;
+    b.scan_world_from_local = m_scan_world_from_local_;
     const CostView c = mapper_.cost_view();
     b.geometry = c.geometry();
     if (b.costs.rows() != c.height() || b.costs.cols() != c.width()) b.costs.resize(c.height(), c.width());
@@ -479,6 +495,7 @@ class ThreadedPipeline {
   detail::PipelinePlanner planner_;
   std::optional<Eigen::Vector2d> m_goal_;
   Pose2d m_scan_pose_;
+  Pose2d m_scan_world_from_local_;
   double m_scan_t_ = 0.0;
   double m_next_plan_t_ = -std::numeric_limits<double>::infinity();
   std::uint64_t m_goal_version_ = 0;
@@ -495,6 +512,7 @@ class ThreadedPipeline {
   // ---- caller's thread only ----
   detail::PipelineFollower<N> follower_;
   PlanarFusion fusion_;
+  detail::PipelineFrames frames_;
   SnapshotPolicy policy_ = SnapshotPolicy::kLatest;
   std::optional<Eigen::Vector2d> goal_;
   std::uint64_t goal_version_ = 0;
@@ -502,6 +520,9 @@ class ThreadedPipeline {
   std::uint64_t plans_reported_ = 0;
   std::uint64_t last_sequence_ = 0;
   Pose2d pose_;
+  Pose2d world_pose_;
+  Pose2d world_from_local_;
+  Eigen::Vector2d local_goal_ = Eigen::Vector2d::Zero();
   double next_map_t_ = -std::numeric_limits<double>::infinity();
   PipelineStageTimes times_;
   PipelineCounters counters_;
