@@ -269,6 +269,36 @@ TEST(GradientBuilds, Avx512BuildEqualsTheSse2BuildBitForBit) {
   }
 }
 
+// Rows of every width from 1 to 40 cells (a head, a tail and no whole block, or one or two) with
+// about a fifth of the cells unknown, on whole grids and on a region starting at column 1: the
+// AVX-512 build's masked edge blocks give the SSE2 build's bits.
+TEST(GradientBuilds, NarrowRowsGiveTheSse2BuildsBits) {
+  const unsigned seed = 4711;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> height(-2.0f, 2.0f), u(0.0f, 1.0f);
+  GradientParams wide{0.2};
+  GradientParams narrow{0.2};
+  narrow.use_avx512_if_available = false;
+  for (int cols = 1; cols <= 40; ++cols) {
+    const int rows = 5;
+    GridArray<float> h(rows, cols);
+    for (int iy = 0; iy < rows; ++iy) {
+      for (int ix = 0; ix < cols; ++ix)
+        h(iy, ix) = u(rng) < 0.2f ? std::numeric_limits<float>::quiet_NaN() : height(rng);
+    }
+    Gradient<float> a(wide, cols, rows), b(narrow, cols, rows);
+    for (const offroad::CellRect r : {offroad::CellRect::all(cols, rows), offroad::CellRect{1, 1, cols, rows - 1}}) {
+      GridArray<float> s0, x0, y0, s1, x1, y1;
+      s0 = x0 = y0 = s1 = x1 = y1 = GridArray<float>::Zero(rows, cols);
+      EXPECT_EQ(a.compute(h, s0, x0, y0, r), b.compute(h, s1, x1, y1, r)) << cols;
+      ASSERT_EQ(std::memcmp(s0.data(), s1.data(), sizeof(float) * static_cast<std::size_t>(s0.size())), 0) << cols;
+      ASSERT_EQ(std::memcmp(x0.data(), x1.data(), sizeof(float) * static_cast<std::size_t>(x0.size())), 0) << cols;
+      ASSERT_EQ(std::memcmp(y0.data(), y1.data(), sizeof(float) * static_cast<std::size_t>(y0.size())), 0) << cols;
+    }
+  }
+}
+
 TEST(GradientParams, ValidateNamesTheField) {
   try {
     GradientParams{0.0}.validate();

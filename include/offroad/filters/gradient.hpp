@@ -3,6 +3,7 @@
 /// Numerical gradient of a (filled) height map: central differences, one-sided at the grid edge
 /// and next to unknown cells; slope magnitude |grad H| and its x/y components, in metres per metre.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -207,15 +208,18 @@ class Gradient {
 
 #if OFFROAD_AVX512_DISPATCH
   // compute_sse2 with 16 cells per block. Each row's blocks start where the slope output is 64-byte
-  // aligned (the cells before go through cell()), so that every block stores whole cache lines:
-  // with 64-byte stores of full lines this pass measured about twice as fast as with 16-byte ones,
-  // which cannot avoid reading each output line before writing it. Same expressions as the SSE2
-  // fast path, in the same order, so the same bits.
+  // aligned, so that every block stores whole cache lines: with 64-byte stores of full lines this
+  // pass measured about twice as fast as with 16-byte ones, which cannot avoid reading each output
+  // line before writing it. Same expressions as the SSE2 fast path, in the same order, so the same
+  // bits. The cells before the first aligned block, after the last one, the blocks with unknown
+  // cells and the first and last rows go through masked_block(): the documented rule on 16 lanes
+  // (cell()'s expressions, so cell()'s bits), instead of 16 calls of cell().
   OFFROAD_TARGET_AVX512 long compute_avx512(const float* h, float* s, float* gx, float* gy, const CellRect& r) const {
     OFFROAD_NO_FP_CONTRACT
     const float inv = static_cast<float>(1.0 / params_.resolution_m);
     const float half = inv * 0.5f;
     const __m512 vhalf = _mm512_set1_ps(half);
+    const __m512 vinv = _mm512_set1_ps(inv);
     const __m512 zero = _mm512_setzero_ps();
     const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
     long known = 0;
@@ -224,13 +228,13 @@ class Gradient {
       const float *c = p.c, *b = p.b, *a = p.a;
       float *so = p.so, *xo = p.xo, *yo = p.yo;
       int ix = r.x0;
-      if (b != nullptr && a != nullptr) {
-        known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
-        ++ix;
-        while (ix + 16 < r.x1 && (reinterpret_cast<std::uintptr_t>(so + ix) & 63u) != 0) {
-          known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
-          ++ix;
-        }
+      // First aligned block: at least one cell in (its left neighbour must be in the region).
+      int start = ix + 1;
+      while ((reinterpret_cast<std::uintptr_t>(so + start) & 63u) != 0) ++start;
+      if (b != nullptr && a != nullptr && start + 16 < r.x1) {
+        known +=
+            masked_block(c, b, a, ix, static_cast<__mmask16>((1u << (start - ix)) - 1u), r, vinv, vhalf, so, xo, yo);
+        ix = start;
         unsigned fast = 0;
         // (The maskz_ forms of sqrt and alignr: GCC 12 warns on the unmasked ones.)
         // The row's heights come in one load per block, carried in registers: the left and right
@@ -238,41 +242,82 @@ class Gradient {
         // blocks. Besides saving two loads, no load then reads behind the stores: all layers sit
         // at the same offset in their pages here, so a load of c[ix - 1] just after the stores at
         // ix - 16 .. ix - 1 would wait on them (4K aliasing).
-        if (ix + 16 < r.x1) {
-          __m512 prev = _mm512_set1_ps(c[ix - 1]);  // only lane 15 is used
-          __m512 cur = _mm512_loadu_ps(c + ix);
-          for (; ix + 16 < r.x1; ix += 16) {
-            // Only lane 0 of the next block is used here when it is not a whole block.
-            const __m512 next = ix + 32 <= r.x1 ? _mm512_loadu_ps(c + ix + 16) : _mm512_set1_ps(c[ix + 16]);
-            const __m512 left = _mm512_castsi512_ps(
-                _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(cur), _mm512_castps_si512(prev), 15));
-            const __m512 right = _mm512_castsi512_ps(
-                _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(next), _mm512_castps_si512(cur), 1));
-            const __m512 x0 = _mm512_mul_ps(_mm512_sub_ps(right, left), vhalf);
-            const __m512 y0 = _mm512_mul_ps(_mm512_sub_ps(_mm512_loadu_ps(a + ix), _mm512_loadu_ps(b + ix)), vhalf);
-            const __m512 s0 = _mm512_add_ps(_mm512_mul_ps(x0, x0), _mm512_mul_ps(y0, y0));
-            const __m512 t0 = _mm512_add_ps(s0, cur);
-            if (_mm512_cmp_ps_mask(_mm512_sub_ps(t0, t0), zero, _CMP_EQ_OQ) == 0xFFFF) {
-              _mm512_storeu_ps(xo + ix, x0);
-              _mm512_storeu_ps(yo + ix, y0);
-              _mm512_storeu_ps(so + ix, _mm512_maskz_sqrt_ps(0xFFFF, s0));
-              fast += 16;
-            } else if (_mm512_cmp_ps_mask(_mm512_sub_ps(cur, cur), zero, _CMP_EQ_OQ) == 0) {
-              _mm512_storeu_ps(xo + ix, nan);
-              _mm512_storeu_ps(yo + ix, nan);
-              _mm512_storeu_ps(so + ix, nan);
-            } else {
-              for (int q = 0; q < 16; ++q) known += cell(c, b, a, ix + q, r, inv, half, so, xo, yo);
-            }
-            prev = cur;
-            cur = next;
+        __m512 prev = _mm512_set1_ps(c[ix - 1]);  // only lane 15 is used
+        __m512 cur = _mm512_loadu_ps(c + ix);
+        for (; ix + 16 < r.x1; ix += 16) {
+          // Only lane 0 of the next block is used here when it is not a whole block.
+          const __m512 next = ix + 32 <= r.x1 ? _mm512_loadu_ps(c + ix + 16) : _mm512_set1_ps(c[ix + 16]);
+          const __m512 left = _mm512_castsi512_ps(
+              _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(cur), _mm512_castps_si512(prev), 15));
+          const __m512 right = _mm512_castsi512_ps(
+              _mm512_maskz_alignr_epi32(0xFFFF, _mm512_castps_si512(next), _mm512_castps_si512(cur), 1));
+          const __m512 x0 = _mm512_mul_ps(_mm512_sub_ps(right, left), vhalf);
+          const __m512 y0 = _mm512_mul_ps(_mm512_sub_ps(_mm512_loadu_ps(a + ix), _mm512_loadu_ps(b + ix)), vhalf);
+          const __m512 s0 = _mm512_add_ps(_mm512_mul_ps(x0, x0), _mm512_mul_ps(y0, y0));
+          const __m512 t0 = _mm512_add_ps(s0, cur);
+          if (_mm512_cmp_ps_mask(_mm512_sub_ps(t0, t0), zero, _CMP_EQ_OQ) == 0xFFFF) {
+            _mm512_storeu_ps(xo + ix, x0);
+            _mm512_storeu_ps(yo + ix, y0);
+            _mm512_storeu_ps(so + ix, _mm512_maskz_sqrt_ps(0xFFFF, s0));
+            fast += 16;
+          } else if (_mm512_cmp_ps_mask(_mm512_sub_ps(cur, cur), zero, _CMP_EQ_OQ) == 0) {
+            _mm512_storeu_ps(xo + ix, nan);
+            _mm512_storeu_ps(yo + ix, nan);
+            _mm512_storeu_ps(so + ix, nan);
+          } else {
+            known += masked_block(c, b, a, ix, 0xFFFF, r, vinv, vhalf, so, xo, yo);
           }
+          prev = cur;
+          cur = next;
         }
         known += static_cast<long>(fast);
       }
-      for (; ix < r.x1; ++ix) known += cell(c, b, a, ix, r, inv, half, so, xo, yo);
+      // The rest of the row (1 to 16 cells after the blocks), or the whole of a short, first or
+      // last row.
+      for (; ix < r.x1; ix += 16) {
+        const int lanes = std::min(16, r.x1 - ix);
+        known += masked_block(c, b, a, ix, static_cast<__mmask16>((1u << lanes) - 1u), r, vinv, vhalf, so, xo, yo);
+      }
     }
     return known;
+  }
+
+  // Cells ix0 + k for the lanes k set in `lanes` (all inside [r.x0, r.x1)) by the documented rule,
+  // as cell() computes them: masked loads (an unused lane reads nothing, so neither the rows' ends
+  // nor the array's can fault), each axis's three differences selected by which neighbours are
+  // known, NaN where the centre is not. Returns the known cells.
+  OFFROAD_TARGET_AVX512 static long masked_block(const float* c, const float* b, const float* a, int ix0,
+                                                 __mmask16 lanes, const CellRect& r, __m512 vinv, __m512 vhalf,
+                                                 float* so, float* xo, float* yo) {
+    OFFROAD_NO_FP_CONTRACT
+    const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
+    const __m512 zero = _mm512_setzero_ps();
+    const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(ix0),
+                                           _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+    // Left / right neighbours inside the region.
+    const __mmask16 has_left = lanes & _mm512_cmpgt_epi32_mask(index, _mm512_set1_epi32(r.x0));
+    const __mmask16 has_right = lanes & _mm512_cmplt_epi32_mask(index, _mm512_set1_epi32(r.x1 - 1));
+    const __m512 h0 = _mm512_mask_loadu_ps(nan, lanes, c + ix0);
+    const __m512 hl = _mm512_mask_loadu_ps(nan, has_left, c + ix0 - 1);
+    const __m512 hr = _mm512_mask_loadu_ps(nan, has_right, c + ix0 + 1);
+    const __m512 hb = b != nullptr ? _mm512_mask_loadu_ps(nan, lanes, b + ix0) : nan;
+    const __m512 ha = a != nullptr ? _mm512_mask_loadu_ps(nan, lanes, a + ix0) : nan;
+    const auto finite = [&](__m512 v) { return _mm512_cmp_ps_mask(_mm512_sub_ps(v, v), zero, _CMP_EQ_OQ); };
+    const auto axis = [&](__m512 hm, __m512 hp) {
+      const __mmask16 km = finite(hm), kp = finite(hp);
+      __m512 g = nan;
+      g = _mm512_mask_mov_ps(g, km, _mm512_mul_ps(_mm512_sub_ps(h0, hm), vinv));
+      g = _mm512_mask_mov_ps(g, kp, _mm512_mul_ps(_mm512_sub_ps(hp, h0), vinv));
+      return _mm512_mask_mov_ps(g, static_cast<__mmask16>(km & kp), _mm512_mul_ps(_mm512_sub_ps(hp, hm), vhalf));
+    };
+    const __mmask16 centre_known = finite(h0);
+    const __m512 x = _mm512_mask_mov_ps(nan, centre_known, axis(hl, hr));
+    const __m512 y = _mm512_mask_mov_ps(nan, centre_known, axis(hb, ha));
+    const __m512 sl = _mm512_maskz_sqrt_ps(0xFFFF, _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)));
+    _mm512_mask_storeu_ps(xo + ix0, lanes, x);
+    _mm512_mask_storeu_ps(yo + ix0, lanes, y);
+    _mm512_mask_storeu_ps(so + ix0, lanes, sl);
+    return static_cast<long>(__builtin_popcount(lanes & _mm512_cmp_ps_mask(sl, sl, _CMP_EQ_OQ)));
   }
 #endif
 
