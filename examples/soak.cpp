@@ -32,8 +32,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -265,6 +267,11 @@ int main(int argc, char** argv) {
     long call_allocs_seen = driver.call_allocations();
     bool warm = false;
     long process_allocs_seen = offroad::test::allocations();
+    // OFFROAD_SOAK_TRACE_FROM=T: from simulated time T on, one line per control period on stderr
+    // (true and estimated poses, command, clearance, the nearest obstacle and what the map says
+    // at its centre) for diagnosing a collision line.
+    const char* trace_env = std::getenv("OFFROAD_SOAK_TRACE_FROM");
+    const double trace_from_s = trace_env != nullptr ? std::atof(trace_env) : std::numeric_limits<double>::infinity();
 
     while (driver.time_s() < end_s - 1e-9) {
       const offroad::examples::DriverCycle& c = driver.tick();
@@ -309,6 +316,27 @@ int main(int argc, char** argv) {
                     driver.true_speed_mps(), offroad::to_string(cmd.status), t.kind, t.x, t.y, t.height_m,
                     driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(certainty),
                     static_cast<double>(cost));
+      }
+      if (c.t_s >= trace_from_s) {
+        const offroad::Pose2d p = driver.true_pose();
+        const offroad::Pose2d& l = pipeline.pose();
+        const offroad::Pose2d& w = pipeline.world_pose();
+        const Touched t = touched(worlds[world].world, driver.vehicle());
+        const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
+                                                            driver.placement().point(Eigen::Vector2d(t.x, t.y)));
+        const offroad::GridGeometry& g = pipeline.mapper().geometry();
+        const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
+        const bool inside = g.contains(cell.x(), cell.y());
+        std::fprintf(stderr,
+                     "trace t=%.3f leg_t=%.2f true=(%.2f,%.2f,%.3f) world=(%.2f,%.2f,%.3f) local=(%.2f,%.2f,%.3f) "
+                     "status=%s cmd=(%.2f,%.2f) v=%.2f clear=%.3f obstacle=%s(%.2f,%.2f) map_cert=%.2f map_cost=%g "
+                     "lethal_traj=%zu\n",
+                     c.t_s, driver.leg_time_s(), p.x, p.y, p.yaw, w.x, w.y, w.yaw, l.x, l.y, l.yaw,
+                     offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, driver.true_speed_mps(),
+                     driver.vehicle().clearance_m(), t.kind, t.x, t.y,
+                     inside ? static_cast<double>(pipeline.mapper().fused().certainty(cell.y(), cell.x())) : -1.0,
+                     inside ? static_cast<double>(pipeline.mapper().cost()(cell.y(), cell.x())) : -1.0,
+                     pipeline.has_sampler_result() ? pipeline.sampler_result().lethal : 0);
       }
       ++status_counts[static_cast<int>(cmd.status)];
       // ---- the digest: commands, trajectory, A* paths ----
