@@ -327,6 +327,23 @@ int main(int argc, char** argv) {
         const offroad::GridGeometry& g = pipeline.mapper().geometry();
         const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
         const bool inside = g.contains(cell.x(), cell.y());
+        // Around the obstacle (1.5 m): the largest fused certainty and obstacle fraction, and the
+        // lethal cells.
+        float near_cert = 0.0f, near_obst = 0.0f;
+        int near_lethal = 0;
+        const int reach = static_cast<int>(std::ceil(1.5 / g.resolution_m));
+        for (int dy = -reach; dy <= reach; ++dy) {
+          for (int dx = -reach; dx <= reach; ++dx) {
+            const int qx = cell.x() + dx, qy = cell.y() + dy;
+            if (!g.contains(qx, qy) || (dx * dx + dy * dy) * g.resolution_m * g.resolution_m > 2.25) continue;
+            near_cert = std::max(near_cert, pipeline.mapper().fused().certainty(qy, qx));
+            near_obst = std::max(near_obst, pipeline.mapper().fused().obstacle(qy, qx));
+            near_lethal += offroad::is_lethal(pipeline.mapper().cost()(qy, qx)) ? 1 : 0;
+          }
+        }
+        std::fprintf(stderr, "near_cert=%.2f near_obst=%.2f near_lethal=%d scans=%zu ", static_cast<double>(near_cert),
+                     static_cast<double>(near_obst), near_lethal,
+                     static_cast<std::size_t>(pipeline.mapper().ring().scans_held()));
         std::fprintf(stderr,
                      "trace t=%.3f leg_t=%.2f true=(%.2f,%.2f,%.3f) world=(%.2f,%.2f,%.3f) local=(%.2f,%.2f,%.3f) "
                      "status=%s cmd=(%.2f,%.2f) v=%.2f clear=%.3f obstacle=%s(%.2f,%.2f) map_cert=%.2f map_cost=%g "
@@ -378,6 +395,10 @@ int main(int argc, char** argv) {
           const offroad::CircularMapBuffer& ring = pipeline.mapper().ring();
           const bool flushed = ring.newest_scan() - ring.scans_held() + 1 > last_old_world_scan;
           if ((flushed && t - phase_t0 >= 1.2) || t - phase_t0 >= 20.0) {
+            // A world swapped under a standing vehicle is this harness's artefact: the lethal
+            // memory (lethal_memory_radius_m) would keep the old world's obstacles in the blind
+            // zone, where no new scan observes them. Forget the map; the next scan rebuilds it.
+            if (params.mapper.lethal_memory_radius_m > 0.0) driver.clear_map();
             driver.set_goal_in_scenario(worlds[world].goal_m);
             ++legs;
             phase = Phase::kDriving;

@@ -126,6 +126,13 @@ class ClosedLoopDriver {
     leg_t0_ = time_s();
   }
 
+  /// Forgets the pipeline's map (Pipeline::clear(); the EKF and the goal stay). For a world swapped
+  /// under the vehicle by enter(): a map that remembers lethal cells nobody observes
+  /// (TerrainMapperParams::lethal_memory_radius_m) would keep the old world's obstacles there.
+  void clear_map() {
+    counted([&] { pipeline_.clear(); });
+  }
+
   /// Sets the pipeline's goal to a point of the current scenario's frame.
   void set_goal_in_scenario(const Eigen::Vector2d& goal_sim) {
     goal_ = placement_.point(goal_sim);

@@ -264,6 +264,8 @@ TEST(InvalidParameters, EveryComponentNamesTheFieldAtConstruction) {
       "min_push_distance_m", [](auto& p) { p.min_push_distance_m = -0.1; }, mapper);
   expect_field<TerrainMapperParams>(
       "max_replacements", [](auto& p) { p.max_replacements = 0; }, mapper);
+  expect_field<TerrainMapperParams>(
+      "lethal_memory_radius_m", [](auto& p) { p.lethal_memory_radius_m = -1.0; }, mapper);
 
   using offroad::NormalizedConvolutionParams;
   const auto fill = [](const NormalizedConvolutionParams& p) { offroad::NormalizedConvolution<float> f(p, 8, 8); };

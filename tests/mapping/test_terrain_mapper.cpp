@@ -243,6 +243,9 @@ TEST(TerrainMapperParams, ValidateNamesTheField) {
   p.cost_map.inflation.robot_radius_m = -1.0;
   EXPECT_NE(field_of(p).find("robot_radius_m"), std::string::npos);
   p = {};
+  p.lethal_memory_radius_m = -1.0;
+  EXPECT_NE(field_of(p).find("lethal_memory_radius_m"), std::string::npos);
+  p = {};
   p.obstacle_fraction = kNaNf;
   EXPECT_THROW(TerrainMapper<>{p}, InvalidParameter);
 }
@@ -532,6 +535,66 @@ TEST(TerrainMapper, ScansNearerThanMinPushDistanceReplaceTheNewest) {
   }
   EXPECT_EQ(pattern, "PrrPrrPrrP");
   EXPECT_EQ(standing.ring().scans_held(), 4);
+}
+
+// lethal_memory_radius_m: a post seen once stays lethal while the scans that follow leave its
+// cell unobserved (a blind zone around the sensor), unlike the paper's ring, which forgets it
+// once the scans that saw it leave; a scan that sees the cell as flat ground clears it; and a
+// cell beyond the radius is forgotten as before.
+TEST(TerrainMapper, LethalMemoryKeepsAnUnobservedObstacleUntilItIsSeenAgain) {
+  TerrainMapperParams q;
+  q.grid.size_cells = 96;
+  q.scans = 2;
+  q.rasterizer.roi_radius_m = 9.0;
+  TerrainMapperParams p = q;
+  p.lethal_memory_radius_m = 4.0;
+  TerrainMapper<> remembering(p), forgetting(q);
+  // Ground on a 0.1 m lattice over [-8, 8]^2 (sensor 1 m up), except within `blind` of the
+  // sensor; posts 1.2 m tall at (2.1, 0.1) and (5.1, 0.1) when `posts`.
+  const auto scan = [](double blind, bool posts) {
+    std::vector<Eigen::Vector3f> points;
+    for (int iy = -80; iy <= 80; ++iy) {
+      for (int ix = -80; ix <= 80; ++ix) {
+        const float x = 0.1f * static_cast<float>(ix) + 0.05f, y = 0.1f * static_cast<float>(iy) + 0.05f;
+        if (std::hypot(x, y) < blind) continue;
+        points.emplace_back(x, y, -1.0f);
+      }
+    }
+    if (posts) {
+      for (const float px : {2.1f, 5.1f}) points.emplace_back(px, 0.1f, 0.2f);
+    }
+    return points;
+  };
+  const auto lethal_at = [](const TerrainMapper<>& m, double x, double y) {
+    const Eigen::Vector2i c = m.geometry().cell_of(x, y);
+    return offroad::is_lethal(m.cost()(c.y(), c.x()));
+  };
+  const Eigen::Isometry3f pose = sensor_pose(0.0f, 0.0f, 1.0f);
+  for (TerrainMapper<>* m : {&remembering, &forgetting}) m->update(scan(0.0, true), pose);
+  ASSERT_TRUE(lethal_at(remembering, 2.1, 0.1));
+  ASSERT_TRUE(lethal_at(forgetting, 2.1, 0.1));
+  // Three scans that do not observe the posts' cells (a 5.5 m blind disk): the ring of two holds
+  // none of the scans that saw them.
+  for (int k = 0; k < 3; ++k) {
+    for (TerrainMapper<>* m : {&remembering, &forgetting}) m->update(scan(5.5, false), pose);
+  }
+  EXPECT_FALSE(lethal_at(forgetting, 2.1, 0.1));
+  EXPECT_TRUE(lethal_at(remembering, 2.1, 0.1));
+  EXPECT_GE(remembering.stats().lethal_remembered, 1);
+  EXPECT_EQ(forgetting.stats().lethal_remembered, 0);
+  EXPECT_FALSE(lethal_at(remembering, 5.1, 0.1));  // beyond the 4 m radius: forgotten as before
+  EXPECT_FALSE(lethal_at(forgetting, 5.1, 0.1));
+  // Seen again, as flat ground: passable, and no longer remembered once unobserved again.
+  remembering.update(scan(0.0, false), pose);
+  EXPECT_FALSE(lethal_at(remembering, 2.1, 0.1));
+  for (int k = 0; k < 3; ++k) remembering.update(scan(5.5, false), pose);
+  EXPECT_FALSE(lethal_at(remembering, 2.1, 0.1));
+  EXPECT_EQ(remembering.stats().lethal_remembered, 0);
+  // clear() forgets the memory too.
+  remembering.update(scan(0.0, true), pose);
+  remembering.clear();
+  remembering.update(scan(5.5, false), pose);
+  EXPECT_FALSE(lethal_at(remembering, 2.1, 0.1));
 }
 
 /// A user cost function (a lambda) is used per cell.

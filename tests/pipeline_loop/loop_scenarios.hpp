@@ -73,7 +73,7 @@ struct Leg {
 
 /// One closed-loop drive through `legs` in order, one pipeline throughout: each leg ends on
 /// arrival (plus 1 s standing) or after its limit, then the next world is entered where the
-/// vehicle stands (ClosedLoopDriver) and its goal set after 1.2 s. `on_cycle(driver, cycle, leg)`
+/// vehicle stands (ClosedLoopDriver), the map cleared after 1.2 s and the goal set. `on_cycle(driver, cycle, leg)`
 /// is called after every control period.
 template <typename OnCycle>
 void drive_legs(examples::ClosedLoopDriver<WarthogVlp32cPipeline>& driver, const std::vector<Leg>& legs,
@@ -83,6 +83,8 @@ void drive_legs(examples::ClosedLoopDriver<WarthogVlp32cPipeline>& driver, const
     const double entered = driver.time_s();
     if (leg > 0) {
       while (driver.time_s() < entered + 1.2) on_cycle(driver, driver.tick(), leg);
+      // The old world's obstacles in the blind zone would stay in the lethal memory.
+      driver.clear_map();
     }
     driver.set_goal_in_scenario(legs[leg].world->goal_m);
     const double t0 = driver.time_s();

@@ -291,7 +291,6 @@ class Gradient {
                                                  float* so, float* xo, float* yo) {
     OFFROAD_NO_FP_CONTRACT
     const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
-    const __m512 zero = _mm512_setzero_ps();
     const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(ix0),
                                            _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
     // Left / right neighbours inside the region.
@@ -302,22 +301,30 @@ class Gradient {
     const __m512 hr = _mm512_mask_loadu_ps(nan, has_right, c + ix0 + 1);
     const __m512 hb = b != nullptr ? _mm512_mask_loadu_ps(nan, lanes, b + ix0) : nan;
     const __m512 ha = a != nullptr ? _mm512_mask_loadu_ps(nan, lanes, a + ix0) : nan;
-    const auto finite = [&](__m512 v) { return _mm512_cmp_ps_mask(_mm512_sub_ps(v, v), zero, _CMP_EQ_OQ); };
-    const auto axis = [&](__m512 hm, __m512 hp) {
-      const __mmask16 km = finite(hm), kp = finite(hp);
-      __m512 g = nan;
-      g = _mm512_mask_mov_ps(g, km, _mm512_mul_ps(_mm512_sub_ps(h0, hm), vinv));
-      g = _mm512_mask_mov_ps(g, kp, _mm512_mul_ps(_mm512_sub_ps(hp, h0), vinv));
-      return _mm512_mask_mov_ps(g, static_cast<__mmask16>(km & kp), _mm512_mul_ps(_mm512_sub_ps(hp, hm), vhalf));
-    };
-    const __mmask16 centre_known = finite(h0);
-    const __m512 x = _mm512_mask_mov_ps(nan, centre_known, axis(hl, hr));
-    const __m512 y = _mm512_mask_mov_ps(nan, centre_known, axis(hb, ha));
+    const __mmask16 centre_known = known_lanes(h0);
+    const __m512 x = _mm512_mask_mov_ps(nan, centre_known, masked_axis(hl, h0, hr, vinv, vhalf));
+    const __m512 y = _mm512_mask_mov_ps(nan, centre_known, masked_axis(hb, h0, ha, vinv, vhalf));
     const __m512 sl = _mm512_maskz_sqrt_ps(0xFFFF, _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)));
     _mm512_mask_storeu_ps(xo + ix0, lanes, x);
     _mm512_mask_storeu_ps(yo + ix0, lanes, y);
     _mm512_mask_storeu_ps(so + ix0, lanes, sl);
     return static_cast<long>(__builtin_popcount(lanes & _mm512_cmp_ps_mask(sl, sl, _CMP_EQ_OQ)));
+  }
+
+  // (Functions, not lambdas: a lambda does not inherit OFFROAD_TARGET_AVX512, and Clang then
+  // refuses the AVX-512 intrinsics in it.)
+  // Lanes holding a finite value.
+  OFFROAD_TARGET_AVX512 static __mmask16 known_lanes(__m512 v) {
+    return _mm512_cmp_ps_mask(_mm512_sub_ps(v, v), _mm512_setzero_ps(), _CMP_EQ_OQ);
+  }
+  // One axis by the documented rule, from the neighbours hm / hp (NaN: unknown) and the centre h0.
+  OFFROAD_TARGET_AVX512 static __m512 masked_axis(__m512 hm, __m512 h0, __m512 hp, __m512 vinv, __m512 vhalf) {
+    OFFROAD_NO_FP_CONTRACT
+    const __mmask16 km = known_lanes(hm), kp = known_lanes(hp);
+    __m512 g = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
+    g = _mm512_mask_mov_ps(g, km, _mm512_mul_ps(_mm512_sub_ps(h0, hm), vinv));
+    g = _mm512_mask_mov_ps(g, kp, _mm512_mul_ps(_mm512_sub_ps(hp, h0), vinv));
+    return _mm512_mask_mov_ps(g, static_cast<__mmask16>(km & kp), _mm512_mul_ps(_mm512_sub_ps(hp, hm), vhalf));
   }
 #endif
 

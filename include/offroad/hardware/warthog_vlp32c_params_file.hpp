@@ -51,6 +51,7 @@ inline void bind_warthog_mapper_params(ParamsBinding& b, WarthogVlp32cPipelinePa
   b.add(s, "rise_edge_m", m.rise_edge_m, kInf);
   b.add(s, "min_push_distance_m", m.min_push_distance_m);
   b.add(s, "max_replacements", m.max_replacements);
+  b.add(s, "lethal_memory_radius_m", m.lethal_memory_radius_m);
   b.add(s, "lethal_slope", w.lethal_slope, kInf);
   b.add(s, "lethal_obstacles", w.lethal_obstacles);
   b.add_check(s, [&w] {

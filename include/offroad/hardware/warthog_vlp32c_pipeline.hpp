@@ -89,6 +89,11 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   m.cost_map.inflation.inflated_cost = 4.0f;
   m.cost_map.inflation.decay_distance_m = 1.0;
   m.cost_map.inflation.decay_rate_per_m = 2.0;
+  // A lethal cell within 4 m of the lidar stays lethal until a scan sees it again: the VLP-32C
+  // does not see the ground within 2.3 m of itself, and without this a rock the vehicle stopped
+  // beside faded out of the map within a second (docs/robustness.md, "Soak"). With it the
+  // documented hour has no collision.
+  m.lethal_memory_radius_m = 4.0;
 
   // ---- planning and control half.
   PipelineParams& q = p.pipeline;

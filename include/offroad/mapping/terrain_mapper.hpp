@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -34,6 +35,7 @@
 #include "offroad/filters/rise_edges.hpp"
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/grid/scan_layers.hpp"
+#include "offroad/grid/wrapping_grid_map.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
 
 namespace offroad {
@@ -74,6 +76,17 @@ struct TerrainMapperParams {
   /// sensor moved, so that a standing vehicle's ring still ages (a pedestrian who walked away
   /// leaves the map within n * (max_replacements + 1) scans instead of never). In [1, 1000].
   int max_replacements = 10;
+  /// Within this distance of the sensor (metres, x-y), a cell the cost function made lethal stays
+  /// lethal while no newer scan observes it: a memory in global cells, cleared for a cell when a
+  /// scan observes it and the cost function no longer finds it lethal, and forgotten where the
+  /// map's ROI leaves it. Why: the lidar does not see the ground within about 2.3 m of the
+  /// vehicle, so a standing or creeping vehicle's new scans leave the near flank of a rock it
+  /// stopped for unobserved; the fill then interpolates it smoothly and the rock stops being
+  /// lethal (found by offroad_soak: contacts with a 0.57 m rock beside a stopped vehicle,
+  /// docs/robustness.md). A remembered cell is given an infinite step height, which DefaultCost
+  /// (and any cost function that forbids a step above some height) makes lethal; it must lie in
+  /// the cost map's composed region, which holds the cells around the sensor. 0: off (the paper).
+  double lethal_memory_radius_m = 0.0;
 
   /// Throws InvalidParameter naming the offending field (nested fields are named by the
   /// component's own validate()).
@@ -91,6 +104,8 @@ struct TerrainMapperParams {
     require(std::isfinite(min_push_distance_m) && min_push_distance_m >= 0.0, "min_push_distance_m",
             "must be finite and >= 0");
     require(max_replacements >= 1 && max_replacements <= 1000, "max_replacements", "must be in [1, 1000]");
+    require(std::isfinite(lethal_memory_radius_m) && lethal_memory_radius_m >= 0.0, "lethal_memory_radius_m",
+            "must be finite and >= 0 (0: off)");
   }
 };
 
@@ -102,6 +117,7 @@ struct TerrainMapperStats {
   NormalizedConvolutionStats fill{};  ///< hole filling of the fused max height
   CostMapStats cost{};                ///< cost composition + inflation
   long rise_edges = 0;                ///< cells at the foot of a rise above rise_edge_m (some may be flagged already)
+  long lethal_remembered = 0;         ///< cells kept lethal by lethal_memory_radius_m (not lethal by this scan's map)
   bool pose_valid = true;             ///< false: non-finite or absurd pose, nothing changed
   /// false: this update() changed nothing, because the pose was rejected (pose_valid = false) or
   /// the scan held no usable point (empty, or every point rejected: `scan` says why). `push` is
@@ -135,6 +151,7 @@ class TerrainMapper {
         rasterizer_(params_.rasterizer),
         scan_(params_.grid),
         ring_(ring_params(params_)),
+        lethal_memory_(params_.grid, std::uint8_t{0}),
         size_(params_.grid.roi_cells()),
         fill_(params_.fill, size_, size_),
         gradient_(GradientParams{params_.grid.resolution_m}, size_, size_),
@@ -184,6 +201,8 @@ class TerrainMapper {
     if (stats_.scan.cells_observed == 0) return stats_;
     stats_.updated = true;
     ring_.move_roi_to(x, y);
+    lethal_memory_.move_roi_to(x, y);  // the same grid and ROI as the ring's: leaving cells forget
+    sensor_xy_ = Eigen::Vector2d(x, y);
     const Eigen::Vector2d at(x, y);
     const bool push = ring_.scans_held() == 0 || replacements_ >= params_.max_replacements ||
                       (at - last_push_xy_).norm() >= params_.min_push_distance_m;
@@ -234,6 +253,7 @@ class TerrainMapper {
   /// Forgets every scan; the layers become unknown (cost = the cost function of unknown cells).
   void clear() {
     ring_.clear();
+    lethal_memory_.clear();
     stats_ = TerrainMapperStats{};
     process();
   }
@@ -286,6 +306,7 @@ class TerrainMapper {
     gradient_.compute(height_filled_, slope_, gradient_x_, gradient_y_, region);
     // Heights are NaN outside `region`, so no cell outside it rises: the whole grid's result.
     stats_.rise_edges = mark_rise_edges(height_filled_, params_.rise_edge_m, region, obstacle_mask_);
+    stats_.lethal_remembered = params_.lethal_memory_radius_m > 0.0 && ring_.scans_held() > 0 ? remember_lethal() : 0;
     const GridGeometry& g = fused_.geometry;
     CostLayers layers;
     layers.height = GridView<const float>(height_filled_, g);
@@ -294,6 +315,46 @@ class TerrainMapper {
     layers.step_height = GridView<const float>(step_, g);
     layers.obstacle = GridView<const std::uint8_t>(obstacle_mask_, g);
     stats_.cost = cost_map_.update(layers, region);  // region and its inflation reach only
+  }
+
+  /// lethal_memory_radius_m: updates the memory from this scan's inputs to the cost function
+  /// around the sensor and gives the remembered cells an infinite step height. Returns how many.
+  long remember_lethal() {
+    const GridGeometry& g = fused_.geometry;
+    const double res = g.resolution_m;
+    const int reach = static_cast<int>(std::ceil(params_.lethal_memory_radius_m / res));
+    const Eigen::Vector2i centre = g.cell_of(sensor_xy_.x(), sensor_xy_.y());
+    const double r2 = params_.lethal_memory_radius_m * params_.lethal_memory_radius_m;
+    const CostFn& cost_fn = cost_map_.cost_function();
+    long remembered = 0;
+    for (int iy = std::max(0, centre.y() - reach); iy <= std::min(size_ - 1, centre.y() + reach); ++iy) {
+      for (int ix = std::max(0, centre.x() - reach); ix <= std::min(size_ - 1, centre.x() + reach); ++ix) {
+        const Eigen::Vector2d c = g.cell_center(ix, iy);
+        if ((c - sensor_xy_).squaredNorm() > r2) continue;
+        const std::int64_t gx = g.origin_gx + ix, gy = g.origin_gy + iy;
+        std::uint8_t* memory = lethal_memory_.find(gx, gy);
+        if (memory == nullptr) continue;
+        CostCell cell;
+        cell.height_m = height_filled_(iy, ix);
+        cell.certainty = certainty_filled_(iy, ix);
+        cell.slope = slope_(iy, ix);
+        cell.step_height_m = step_(iy, ix);
+        cell.obstacle = obstacle_mask_(iy, ix) != 0;
+        const bool lethal = !(static_cast<float>(cost_fn(cell)) < kLethalCost);
+        if (lethal) {
+          *memory = 1;
+          continue;
+        }
+        const std::optional<ScanCell> seen = scan_.cell(gx, gy);
+        if (seen && seen->certainty > 0.0f) {
+          *memory = 0;  // observed again, and passable
+        } else if (*memory != 0) {
+          step_(iy, ix) = std::numeric_limits<float>::infinity();
+          ++remembered;
+        }
+      }
+    }
+    return remembered;
   }
 
   /// Step height and obstacle mask over the whole fused grid, and the bounding box of the cells
@@ -345,6 +406,7 @@ class TerrainMapper {
   ScanRasterizer rasterizer_;
   ScanLayers scan_;
   CircularMapBuffer ring_;
+  WrappingGridMap<std::uint8_t> lethal_memory_;  // lethal_memory_radius_m: 1 = lethal until observed again
   int size_;
   NormalizedConvolution<float> fill_;
   Gradient<float> gradient_;
@@ -359,6 +421,7 @@ class TerrainMapper {
   GridArray<std::uint8_t> obstacle_mask_;
   std::vector<std::uint32_t> support_columns_;              // per column: any data in the fused layers
   Eigen::Vector2d last_push_xy_ = Eigen::Vector2d::Zero();  // sensor x, y of the last pushed scan
+  Eigen::Vector2d sensor_xy_ = Eigen::Vector2d::Zero();     // sensor x, y of the last scan with data
   int replacements_ = 0;                                    // scans in a row that replaced the newest
   CellRect filled_region_;                                  // where the filled / gradient layers may hold data
   TerrainMapperStats stats_;
