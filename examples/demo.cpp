@@ -24,6 +24,7 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -129,8 +130,7 @@ struct Figure {
   int candidate_moments = 0;
   // The pipeline maps and plans in its odometry frame: world_from_local when the first path was
   // planned, to draw it where it was in the world.
-  offroad::Pose2d first_path_world_from_local;
-  bool have_first_path_frame = false;
+  std::optional<offroad::Pose2d> first_path_world_from_local;
 };
 
 Figure make_figure(const offroad::sim::Scenario& s) {
@@ -275,9 +275,8 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
       }
       std::fprintf(stderr, "\n");
     }
-    if (cmd.planned && !fig.have_first_path_frame && p.has_path()) {
+    if (cmd.planned && !fig.first_path_world_from_local && p.has_path()) {
       fig.first_path_world_from_local = p.world_from_local();
-      fig.have_first_path_frame = true;
     }
     if (t >= fig.next_paint_s && p.has_path()) {
       // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
@@ -324,7 +323,7 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
   const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
   std::vector<Eigen::Vector2d> first_path;
   for (const Eigen::Vector2d& q : pipeline.first_path()) {
-    first_path.push_back(offroad::transform_point(fig.first_path_world_from_local, q));
+    first_path.push_back(offroad::transform_point(fig.first_path_world_from_local.value_or(offroad::Pose2d{}), q));
   }
   write_figure(fig, scenario, first_path, r.driven, png);
 

@@ -201,6 +201,41 @@ Touched touched(const offroad::sim::TerrainWorld& world, const offroad::sim::Veh
   return t;
 }
 
+/// What the map says at and around an obstacle's centre (given in the scenario's frame): the
+/// cell in the map's frame (the pipeline's world moved by world_from_local), its fused certainty
+/// and cost, and within 1.5 m the largest fused certainty and obstacle fraction and the lethal
+/// cells (for the collision and trace lines).
+struct MapAtObstacle {
+  bool inside = false;
+  float certainty = 0.0f, cost = 0.0f;
+  float near_certainty = 0.0f, near_obstacle = 0.0f;
+  int near_lethal = 0;
+};
+MapAtObstacle map_at(const WarthogVlp32cPipeline& pipeline, const Driver& driver, const Touched& t) {
+  const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
+                                                      driver.placement().point(Eigen::Vector2d(t.x, t.y)));
+  const auto& mapper = pipeline.mapper();
+  const offroad::GridGeometry& g = mapper.geometry();
+  const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
+  MapAtObstacle m;
+  m.inside = g.contains(cell.x(), cell.y());
+  if (m.inside) {
+    m.certainty = mapper.fused().certainty(cell.y(), cell.x());
+    m.cost = mapper.cost()(cell.y(), cell.x());
+  }
+  const int reach = static_cast<int>(std::ceil(1.5 / g.resolution_m));
+  for (int dy = -reach; dy <= reach; ++dy) {
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const int qx = cell.x() + dx, qy = cell.y() + dy;
+      if (!g.contains(qx, qy) || (dx * dx + dy * dy) * g.resolution_m * g.resolution_m > 2.25) continue;
+      m.near_certainty = std::max(m.near_certainty, mapper.fused().certainty(qy, qx));
+      m.near_obstacle = std::max(m.near_obstacle, mapper.fused().obstacle(qy, qx));
+      m.near_lethal += offroad::is_lethal(mapper.cost()(qy, qx)) ? 1 : 0;
+    }
+  }
+  return m;
+}
+
 enum class Phase { kDriving, kSettling, kFlushing };
 
 }  // namespace
@@ -299,60 +334,32 @@ int main(int argc, char** argv) {
         const offroad::Pose2d p = driver.true_pose();
         const offroad::Pose2d e = pipeline.fusion().pose();
         const Touched t = touched(worlds[world].world, driver.vehicle());
-        // What the map said at the obstacle's centre (the map's frame: the pipeline's world frame
-        // moved by world_from_local): observed by a scan of the ring, and its cost.
-        const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
-                                                            driver.placement().point(Eigen::Vector2d(t.x, t.y)));
-        const offroad::GridGeometry& g = pipeline.mapper().geometry();
-        const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
-        const bool inside = g.contains(cell.x(), cell.y());
-        const float certainty = inside ? pipeline.mapper().fused().certainty(cell.y(), cell.x()) : 0.0f;
-        const float cost = inside ? pipeline.mapper().cost()(cell.y(), cell.x()) : 0.0f;
+        const MapAtObstacle m = map_at(pipeline, driver, t);  // what the map said there
         std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
                     " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
                     "status=%s obstacle=%s obstacle_x=%.2f obstacle_y=%.2f obstacle_height_m=%.2f clearance_m=%.3f "
                     "estimate_error_m=%.2f map_certainty=%.2f map_cost=%g\n",
                     c.t_s, legs, worlds[world].name.c_str(), worlds[world].seed, driver.leg_time_s(), p.x, p.y,
                     driver.true_speed_mps(), offroad::to_string(cmd.status), t.kind, t.x, t.y, t.height_m,
-                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(certainty),
-                    static_cast<double>(cost));
+                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(m.certainty),
+                    static_cast<double>(m.cost));
       }
       if (c.t_s >= trace_from_s) {
         const offroad::Pose2d p = driver.true_pose();
         const offroad::Pose2d& l = pipeline.pose();
         const offroad::Pose2d& w = pipeline.world_pose();
         const Touched t = touched(worlds[world].world, driver.vehicle());
-        const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
-                                                            driver.placement().point(Eigen::Vector2d(t.x, t.y)));
-        const offroad::GridGeometry& g = pipeline.mapper().geometry();
-        const Eigen::Vector2i cell = g.cell_of(at.x(), at.y());
-        const bool inside = g.contains(cell.x(), cell.y());
-        // Around the obstacle (1.5 m): the largest fused certainty and obstacle fraction, and the
-        // lethal cells.
-        float near_cert = 0.0f, near_obst = 0.0f;
-        int near_lethal = 0;
-        const int reach = static_cast<int>(std::ceil(1.5 / g.resolution_m));
-        for (int dy = -reach; dy <= reach; ++dy) {
-          for (int dx = -reach; dx <= reach; ++dx) {
-            const int qx = cell.x() + dx, qy = cell.y() + dy;
-            if (!g.contains(qx, qy) || (dx * dx + dy * dy) * g.resolution_m * g.resolution_m > 2.25) continue;
-            near_cert = std::max(near_cert, pipeline.mapper().fused().certainty(qy, qx));
-            near_obst = std::max(near_obst, pipeline.mapper().fused().obstacle(qy, qx));
-            near_lethal += offroad::is_lethal(pipeline.mapper().cost()(qy, qx)) ? 1 : 0;
-          }
-        }
-        std::fprintf(stderr, "near_cert=%.2f near_obst=%.2f near_lethal=%d scans=%zu ", static_cast<double>(near_cert),
-                     static_cast<double>(near_obst), near_lethal,
-                     static_cast<std::size_t>(pipeline.mapper().ring().scans_held()));
+        const MapAtObstacle m = map_at(pipeline, driver, t);
         std::fprintf(stderr,
                      "trace t=%.3f leg_t=%.2f true=(%.2f,%.2f,%.3f) world=(%.2f,%.2f,%.3f) local=(%.2f,%.2f,%.3f) "
                      "status=%s cmd=(%.2f,%.2f) v=%.2f clear=%.3f obstacle=%s(%.2f,%.2f) map_cert=%.2f map_cost=%g "
-                     "lethal_traj=%zu\n",
+                     "near_cert=%.2f near_obst=%.2f near_lethal=%d scans=%d lethal_traj=%zu\n",
                      c.t_s, driver.leg_time_s(), p.x, p.y, p.yaw, w.x, w.y, w.yaw, l.x, l.y, l.yaw,
                      offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, driver.true_speed_mps(),
                      driver.vehicle().clearance_m(), t.kind, t.x, t.y,
-                     inside ? static_cast<double>(pipeline.mapper().fused().certainty(cell.y(), cell.x())) : -1.0,
-                     inside ? static_cast<double>(pipeline.mapper().cost()(cell.y(), cell.x())) : -1.0,
+                     m.inside ? static_cast<double>(m.certainty) : -1.0, m.inside ? static_cast<double>(m.cost) : -1.0,
+                     static_cast<double>(m.near_certainty), static_cast<double>(m.near_obstacle), m.near_lethal,
+                     static_cast<int>(pipeline.mapper().ring().scans_held()),
                      pipeline.has_sampler_result() ? pipeline.sampler_result().lethal : 0);
       }
       ++status_counts[static_cast<int>(cmd.status)];

@@ -229,6 +229,15 @@ struct PipelinePose {
   Pose2d local;             ///< in the map's frame: what mapping, A*, the sampler and the tracker use
   Pose2d world;             ///< the EKF's estimate
   Pose2d world_from_local;  ///< world = compose(world_from_local, local); identity for kWorld
+
+  /// A world point (the goal) in the map's frame.
+  Eigen::Vector2d to_local(const Eigen::Vector2d& world_xy) const {
+    return transform_point(inverse(world_from_local), world_xy);
+  }
+  /// Arrival is a place in the world: the world estimate against the world goal.
+  bool within(const Eigen::Vector2d& world_goal, double tolerance_m) const {
+    return (Eigen::Vector2d(world.x, world.y) - world_goal).norm() <= tolerance_m;
+  }
 };
 
 /// Where the vehicle is, in the map's frame and in the world: the EKF's estimate at a time, and
@@ -623,9 +632,9 @@ class Pipeline {
   const std::optional<Eigen::Vector2d>& goal() const { return goal_; }
 
   /// One scan (points in the sensor frame at time t_s): placed with the estimated pose at t_s in
-  /// the map's frame (PipelineMapFrame: by default the odometry frame), roll and pitch from the IMU passthrough and the
-  /// caller's base height (the planar filter has no z). Returns false when the scan was skipped (too soon after the
-  /// previous one, or the filter is not initialised).
+  /// the map's frame (PipelineMapFrame: by default the odometry frame), roll and pitch from the
+  /// IMU passthrough and the caller's base height (the planar filter has no z). Returns false when
+  /// the scan was skipped (too soon after the previous one, or the filter is not initialised).
   template <typename Points>
   bool add_scan(double t_s, const Points& points, double base_z_m = 0.0) {
     if (!fusion_.initialized() || !std::isfinite(t_s) || t_s + kTimeEps < next_map_t_) {
@@ -660,21 +669,15 @@ class Pipeline {
     if (!has_map_ || !fusion_.initialized() || !std::isfinite(t_s)) {
       return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     }
-    const detail::PipelinePose now = frames_.at(fusion_, t_s);
-    pose_ = now.local;
-    world_pose_ = now.world;
-    world_from_local_ = now.world_from_local;
-    local_goal_ = transform_point(inverse(world_from_local_), *goal_);
-    // Arrival is a place in the world: the world estimate against the world goal.
-    if ((Eigen::Vector2d(world_pose_.x, world_pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
-      return follower_.stop(cmd, PipelineStatus::kArrived);
-    }
+    now_ = frames_.at(fusion_, t_s);
+    local_goal_ = now_.to_local(*goal_);
+    if (now_.within(*goal_, params_.goal_tolerance_m)) return follower_.stop(cmd, PipelineStatus::kArrived);
     if (replan_requested_ || t_s + kTimeEps >= next_plan_t_) {
       plan(t_s);
       cmd.planned = true;
     }
     if (!planner_.has_path()) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), pose_, local_goal_, t_s,
+    return follower_.follow(cmd, mapper_.cost_view(), PathView(planner_.result().points), now_.local, local_goal_, t_s,
                             counters_, times_);
   }
 
@@ -692,11 +695,11 @@ class Pipeline {
   // ---- what the last cycles did (for tools, plots and tests) ---------------------------------------
   /// Pose estimate used by the last step(), in the map's frame (PipelineMapFrame): the frame of
   /// the map, path(), first_path(), sampler_result() and reference().
-  const Pose2d& pose() const { return pose_; }
+  const Pose2d& pose() const { return now_.local; }
   /// The EKF's world estimate at the last step(), and world_from_local at that moment
   /// (world = compose(world_from_local(), local); identity for PipelineMapFrame::kWorld).
-  const Pose2d& world_pose() const { return world_pose_; }
-  const Pose2d& world_from_local() const { return world_from_local_; }
+  const Pose2d& world_pose() const { return now_.world; }
+  const Pose2d& world_from_local() const { return now_.world_from_local; }
   /// The goal in the map's frame at the last step() (goal() is in the world).
   const Eigen::Vector2d& local_goal() const { return local_goal_; }
   /// The last A* result. Its `points` are what the sampler and pure pursuit follow; after a re-plan
@@ -731,7 +734,7 @@ class Pipeline {
     if (on_demand) ++counters_.replans_on_demand;
     replan_requested_ = false;
     replan_on_demand_ = false;
-    planner_.plan(mapper_.cost_view(), pose_, local_goal_, on_demand, counters_);
+    planner_.plan(mapper_.cost_view(), now_.local, local_goal_, on_demand, counters_);
     times_.plan_ms = detail::pipeline_ms_since(t0);
   }
 
@@ -743,10 +746,8 @@ class Pipeline {
   detail::PipelineFrames frames_;
 
   std::optional<Eigen::Vector2d> goal_;
+  detail::PipelinePose now_;  // the last step()'s pose in both frames
   Eigen::Vector2d local_goal_ = Eigen::Vector2d::Zero();
-  Pose2d pose_;
-  Pose2d world_pose_;
-  Pose2d world_from_local_;
   double next_map_t_ = -std::numeric_limits<double>::infinity();
   double next_plan_t_ = -std::numeric_limits<double>::infinity();
   bool has_map_ = false;

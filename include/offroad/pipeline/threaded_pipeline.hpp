@@ -23,10 +23,10 @@
 /// same one that feeds fusion()). The EKF therefore lives on that thread only: add_scan() computes
 /// the scan's pose there (in the map's frame, PipelineMapFrame) and passes it with the points and
 /// world_from_local, so the mapping thread never reads the EKF. A* starts from that scan pose
-/// towards the goal moved into the map's frame with that scan's world_from_local. Everything (three scan slots, three
-/// snapshots, the thread) is allocated at construction; a cycle allocates nothing after warm-up on either thread (a
-/// scan larger than any before, or a longer path than any before, grows its slot once). The destructor stops and joins
-/// the thread.
+/// towards the goal moved into the map's frame with that scan's world_from_local. Everything
+/// (three scan slots, three snapshots, the thread) is allocated at construction; a cycle allocates
+/// nothing after warm-up on either thread (a scan larger than any before, or a longer path than
+/// any before, grows its slot once). The destructor stops and joins the thread.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -248,15 +248,9 @@ class ThreadedPipeline {
     if (!s.has_map || s.clear_version != clear_version_ || !fusion_.initialized() || !std::isfinite(t_s)) {
       return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     }
-    const detail::PipelinePose now = frames_.at(fusion_, t_s);
-    pose_ = now.local;
-    world_pose_ = now.world;
-    world_from_local_ = now.world_from_local;
-    local_goal_ = transform_point(inverse(world_from_local_), *goal_);
-    // Arrival is a place in the world (as in Pipeline::step()).
-    if ((Eigen::Vector2d(world_pose_.x, world_pose_.y) - *goal_).norm() <= params_.goal_tolerance_m) {
-      return follower_.stop(cmd, PipelineStatus::kArrived);
-    }
+    now_ = frames_.at(fusion_, t_s);
+    local_goal_ = now_.to_local(*goal_);
+    if (now_.within(*goal_, params_.goal_tolerance_m)) return follower_.stop(cmd, PipelineStatus::kArrived);
     if (s.counters.plans > plans_reported_) {
       plans_reported_ = s.counters.plans;
       cmd.planned = true;
@@ -264,7 +258,8 @@ class ThreadedPipeline {
     // A path planned for an older goal is not followed.
     if (s.goal_version != goal_version_) return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
     if (!s.has_path) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, s.cost_view(), PathView(s.path.points), pose_, local_goal_, t_s, counters_, times_);
+    return follower_.follow(cmd, s.cost_view(), PathView(s.path.points), now_.local, local_goal_, t_s, counters_,
+                            times_);
   }
 
   /// Forgets the map, the path and the reference (the goal and the EKF stay). The control side
@@ -287,9 +282,9 @@ class ThreadedPipeline {
   const PipelineSnapshot& snapshot() const { return snapshots_.front(); }
   /// Pose estimate used by the last step(), in the map's frame; the world estimate, the
   /// transform between them and the goal in the map's frame at that step (see Pipeline::pose()).
-  const Pose2d& pose() const { return pose_; }
-  const Pose2d& world_pose() const { return world_pose_; }
-  const Pose2d& world_from_local() const { return world_from_local_; }
+  const Pose2d& pose() const { return now_.local; }
+  const Pose2d& world_pose() const { return now_.world; }
+  const Pose2d& world_from_local() const { return now_.world_from_local; }
   const Eigen::Vector2d& local_goal() const { return local_goal_; }
   /// The snapshot's A* result (see Pipeline::path()).
   const AStarResult& path() const { return snapshots_.front().path; }
@@ -519,9 +514,7 @@ class ThreadedPipeline {
   std::uint64_t clear_version_ = 0;
   std::uint64_t plans_reported_ = 0;
   std::uint64_t last_sequence_ = 0;
-  Pose2d pose_;
-  Pose2d world_pose_;
-  Pose2d world_from_local_;
+  detail::PipelinePose now_;  // the last step()'s pose in both frames
   Eigen::Vector2d local_goal_ = Eigen::Vector2d::Zero();
   double next_map_t_ = -std::numeric_limits<double>::infinity();
   PipelineStageTimes times_;
