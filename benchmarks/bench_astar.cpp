@@ -81,8 +81,8 @@ void run_offroad_berlin(benchmark::State& state) {
     return;
   }
   offroad::AStarGridParams params;
-  params.heuristic = offroad::AStarHeuristic::Octile;
-  params.corner_cutting = offroad::CornerCutting::Forbidden;
+  params.heuristic = offroad::AStarHeuristic::kOctile;
+  params.corner_cutting = offroad::CornerCutting::kForbidden;
   offroad::AStarGrid astar(params);
   offroad::AStarResult result;
   const offroad::CostView view = set.view();

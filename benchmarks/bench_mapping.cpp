@@ -15,7 +15,7 @@
 
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 
 namespace {
 

@@ -12,8 +12,8 @@
 
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/obstacle.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -66,7 +66,7 @@ void BM_PipelineCycle(benchmark::State& state, Variant variant) {
     benchmark::DoNotOptimize(cmd.speed_mps);
   }
   state.counters["astar_expansions"] = static_cast<double>(pipeline.path().expansions);
-  state.counters["budget_hit"] = pipeline.path().status == offroad::AStarStatus::BudgetExhausted ? 1.0 : 0.0;
+  state.counters["budget_hit"] = pipeline.path().status == offroad::AStarStatus::kBudgetExhausted ? 1.0 : 0.0;
   state.counters["map_ms"] = pipeline.times().map_ms;
   state.counters["plan_ms"] = pipeline.times().plan_ms;
   state.counters["sample_ms"] = pipeline.times().sample_ms;

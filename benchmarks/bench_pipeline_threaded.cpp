@@ -19,8 +19,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
-#include "offroad/hardware/warthog_vlp32c_threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"

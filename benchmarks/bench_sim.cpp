@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"

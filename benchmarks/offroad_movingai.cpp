@@ -43,24 +43,24 @@ double percentile(std::vector<double> values, double q) {
 int main(int argc, char** argv) {
   std::vector<std::string> positional;
   offroad::AStarGridParams params;
-  params.heuristic = offroad::AStarHeuristic::Octile;
-  params.corner_cutting = offroad::CornerCutting::Forbidden;
+  params.heuristic = offroad::AStarHeuristic::kOctile;
+  params.corner_cutting = offroad::CornerCutting::kForbidden;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--heuristic") {
       if (i + 1 >= argc) return usage("--heuristic needs a value");
       const std::string value = argv[++i];
       if (value == "octile") {
-        params.heuristic = offroad::AStarHeuristic::Octile;
+        params.heuristic = offroad::AStarHeuristic::kOctile;
       } else if (value == "euclidean") {
-        params.heuristic = offroad::AStarHeuristic::Euclidean;
+        params.heuristic = offroad::AStarHeuristic::kEuclidean;
       } else if (value == "zero") {
-        params.heuristic = offroad::AStarHeuristic::Zero;
+        params.heuristic = offroad::AStarHeuristic::kZero;
       } else {
         return usage(("unknown heuristic '" + value + "'").c_str());
       }
     } else if (arg == "--corner-cutting") {
-      params.corner_cutting = offroad::CornerCutting::Allowed;
+      params.corner_cutting = offroad::CornerCutting::kAllowed;
     } else if (arg.size() > 1 && arg[0] == '-') {
       return usage(("unknown option '" + arg + "'").c_str());
     } else {
@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
     const double us = std::chrono::duration<double, std::micro>(end - begin).count();
     micros.push_back(us);
     // A path must start where the problem starts: an escaped start or a closest-cell fallback is no answer.
-    const bool solved = result.status == offroad::AStarStatus::Reached && !result.start_escaped;
+    const bool solved = result.status == offroad::AStarStatus::kReached && !result.start_escaped;
     const double found = solved ? result.cost : -1.0;
     const double error = solved ? std::abs(found - p.optimal_length) : std::numeric_limits<double>::infinity();
     const double scale = std::max(1.0, p.optimal_length);

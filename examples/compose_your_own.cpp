@@ -16,9 +16,9 @@
 
 #include "common/closed_loop.hpp"
 #include "offroad/costmap/slope_limited_cost.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
-#include "offroad/pipeline/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/compose/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace {

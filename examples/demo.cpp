@@ -30,9 +30,9 @@
 
 #include "common/closed_loop.hpp"
 #include "common/png_writer.hpp"
-#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
-#include "offroad/hardware/warthog_vlp32c_threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace {

@@ -37,7 +37,7 @@
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/io/pcd_reader.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 
 namespace {
 

@@ -42,8 +42,8 @@
 #include <unistd.h>
 
 #include "common/closed_loop_driver.hpp"
-#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_alloc_counter.hpp"
 

@@ -15,9 +15,9 @@
 
 #include "offroad/core/math.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
-#include "offroad/pipeline/pipeline.hpp"
-#include "offroad/pipeline/threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/threaded_pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"

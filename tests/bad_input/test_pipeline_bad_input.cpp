@@ -17,8 +17,8 @@
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
-#include "offroad/pipeline/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/compose/pipeline.hpp"
 #include "offroad_test_data.hpp"
 
 #include "offroad_alloc_counter.hpp"  // this executable's one replacement of operator new
@@ -118,7 +118,7 @@ TEST(PipelineBlocked, EveryPathBlockedGivesStoppedAndAZeroCommand) {
   p.add_scan(0.0, kNoPoints);
   expect_stop(p.step(0.0), PipelineStatus::kStopped);
   EXPECT_FALSE(p.has_path());
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::NoPath);
+  EXPECT_EQ(p.path().status, offroad::AStarStatus::kNoPath);
   // Later cycles keep stopping (and keep re-planning at the A* rate), never a NaN or a motion.
   for (int k = 1; k <= 30; ++k) expect_stop(p.step(k / 30.0), PipelineStatus::kStopped);
   EXPECT_GE(p.counters().plans, 5u);
@@ -135,7 +135,7 @@ TEST(PipelineBlocked, StartInsideALethalCellEscapesOrStopsClearly) {
   // A* escapes to the nearest free cell and plans from there ...
   ASSERT_TRUE(p.has_path());
   EXPECT_TRUE(p.path().start_escaped);
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::Reached);
+  EXPECT_EQ(p.path().status, offroad::AStarStatus::kReached);
   // ... but every trajectory starts in the lethal cell: the sampler says stop, the command is zero.
   expect_stop(cmd, PipelineStatus::kStopped);
 
@@ -149,7 +149,7 @@ TEST(PipelineBlocked, StartInsideALethalCellEscapesOrStopsClearly) {
   q.add_scan(0.0, kNoPoints);
   expect_stop(q.step(0.0), PipelineStatus::kStopped);
   EXPECT_FALSE(q.has_path());
-  EXPECT_EQ(q.path().status, offroad::AStarStatus::InvalidStart);
+  EXPECT_EQ(q.path().status, offroad::AStarStatus::kInvalidStart);
 }
 
 TEST(PipelineBadTime, NonFiniteTimesAreSkippedWithAZeroCommand) {

@@ -294,7 +294,7 @@ TEST(PlanarFusionTime, RejectsWithAReasonAndNeverIntegratesBackwards) {
   EXPECT_EQ(fusion.count(PlanarSensor::kYawRate, MeasurementStatus::kRejectedFuture), 1u);
   EXPECT_EQ(fusion.count(PlanarSensor::kHeading, MeasurementStatus::kRejectedTooOld), 1u);
   EXPECT_EQ(fusion.rejected(), 6u);
-  EXPECT_STREQ(offroad::to_string(MeasurementStatus::kRejectedTooOld), "too-old");
+  EXPECT_STREQ(offroad::to_string(MeasurementStatus::kRejectedTooOld), "too_old");
 }
 
 TEST(PlanarFusionPose, SensorPoseUsesRzRyRxAndTheMounting) {

@@ -52,7 +52,7 @@ struct Problem {
     const int nx = x + kDx[k];
     const int ny = y + kDy[k];
     if (!free(nx, ny)) return false;
-    if (k >= 4 && params.corner_cutting == offroad::CornerCutting::Forbidden) {
+    if (k >= 4 && params.corner_cutting == offroad::CornerCutting::kForbidden) {
       if (!free(x + kDx[k], y) || !free(x, y + kDy[k])) return false;
     }
     return true;
@@ -131,7 +131,7 @@ OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start
                                   const offroad::AStarResult& r) {
   using offroad::AStarStatus;
   if (!p.inside(start.x(), start.y())) {
-    OFFROAD_FUZZ_CHECK(r.status == AStarStatus::InvalidStart, "a start outside the map is not InvalidStart");
+    OFFROAD_FUZZ_CHECK(r.status == AStarStatus::kInvalidStart, "a start outside the map is not InvalidStart");
     OFFROAD_FUZZ_CHECK(r.cells.empty() && !r.has_path(), "InvalidStart with a path");
     return;
   }
@@ -148,12 +148,12 @@ OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start
       }
     }
     if (best < 0) {
-      OFFROAD_FUZZ_CHECK(r.status == AStarStatus::InvalidStart,
+      OFFROAD_FUZZ_CHECK(r.status == AStarStatus::kInvalidStart,
                          "lethal start, no free cell in range, not InvalidStart");
       OFFROAD_FUZZ_CHECK(r.cells.empty(), "InvalidStart with a path");
       return;
     }
-    OFFROAD_FUZZ_CHECK(r.status != AStarStatus::InvalidStart, "InvalidStart although a free cell is in range");
+    OFFROAD_FUZZ_CHECK(r.status != AStarStatus::kInvalidStart, "InvalidStart although a free cell is in range");
     OFFROAD_FUZZ_CHECK(r.start_escaped, "lethal start without start_escaped");
     OFFROAD_FUZZ_CHECK(p.free(r.start_cell.x(), r.start_cell.y()), "escaped to a lethal cell");
     OFFROAD_FUZZ_CHECK(d2(r.start_cell, start) == best, "escaped start is not the nearest free cell");
@@ -176,32 +176,32 @@ OFFROAD_FUZZ_REFERENCE void check(const Problem& p, const Eigen::Vector2i& start
   }
 
   switch (r.status) {
-    case AStarStatus::Reached:
+    case AStarStatus::kReached:
       OFFROAD_FUZZ_CHECK(goal_reachable || s == g, "Reached an unreachable goal");
       OFFROAD_FUZZ_CHECK(r.end_cell == g, "Reached but the path does not end at the goal");
       break;
-    case AStarStatus::ReachedClosest:
+    case AStarStatus::kReachedClosest:
       OFFROAD_FUZZ_CHECK(!goal_reachable && s != g, "ReachedClosest on a reachable goal");
       OFFROAD_FUZZ_CHECK(p.params.fallback_to_closest, "ReachedClosest with the fallback off");
       OFFROAD_FUZZ_CHECK(d2(r.end_cell, g) == closest, "ReachedClosest does not end at the closest reachable cell");
       break;
-    case AStarStatus::NoPath:
+    case AStarStatus::kNoPath:
       OFFROAD_FUZZ_CHECK(!goal_reachable && s != g, "NoPath on a reachable goal");
       OFFROAD_FUZZ_CHECK(!p.params.fallback_to_closest, "NoPath with the fallback on");
       OFFROAD_FUZZ_CHECK(r.cells.empty() && !r.has_path(), "NoPath with a path");
       return;
-    case AStarStatus::BudgetExhausted:
+    case AStarStatus::kBudgetExhausted:
       OFFROAD_FUZZ_CHECK(p.params.max_expansions != 0, "BudgetExhausted without a budget");
       OFFROAD_FUZZ_CHECK(r.expansions == p.params.max_expansions, "BudgetExhausted before the budget was spent");
       break;
-    case AStarStatus::InvalidStart:
-    case AStarStatus::InvalidGoal:
+    case AStarStatus::kInvalidStart:
+    case AStarStatus::kInvalidGoal:
       OFFROAD_FUZZ_CHECK(false, "invalid status for a valid cell start");
       return;
   }
   if (p.params.max_expansions == 0) {
-    OFFROAD_FUZZ_CHECK(r.status != AStarStatus::BudgetExhausted, "BudgetExhausted without a budget");
-    if (goal_reachable) OFFROAD_FUZZ_CHECK(r.status == AStarStatus::Reached, "reachable goal not Reached");
+    OFFROAD_FUZZ_CHECK(r.status != AStarStatus::kBudgetExhausted, "BudgetExhausted without a budget");
+    if (goal_reachable) OFFROAD_FUZZ_CHECK(r.status == AStarStatus::kReached, "reachable goal not Reached");
   }
   OFFROAD_FUZZ_CHECK(p.params.max_expansions == 0 || r.expansions <= p.params.max_expansions,
                      "more expansions than the budget");
@@ -256,7 +256,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   p.geometry.origin_gy = in.range(-3, 3);
   const std::uint8_t options = in.u8();
   p.params.heuristic = static_cast<offroad::AStarHeuristic>((options & 3u) % 3u);
-  p.params.corner_cutting = (options & 4u) ? offroad::CornerCutting::Allowed : offroad::CornerCutting::Forbidden;
+  p.params.corner_cutting = (options & 4u) ? offroad::CornerCutting::kAllowed : offroad::CornerCutting::kForbidden;
   p.params.fallback_to_closest = (options & 8u) == 0;
   p.params.shortcut = (options & 16u) != 0;
   const std::uint8_t weights = in.u8();
@@ -310,11 +310,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     compare_with(r,
                  [&](offroad::AStarGrid& a, offroad::AStarResult& out) { a.plan_world(view, start_xy, goal_xy, out); });
     if (!std::isfinite(goal_xy.x()) || !std::isfinite(goal_xy.y())) {
-      OFFROAD_FUZZ_CHECK(r.status == offroad::AStarStatus::InvalidGoal && r.cells.empty(), "NaN goal not InvalidGoal");
+      OFFROAD_FUZZ_CHECK(r.status == offroad::AStarStatus::kInvalidGoal && r.cells.empty(), "NaN goal not InvalidGoal");
       return 0;
     }
     if (!std::isfinite(start_xy.x()) || !std::isfinite(start_xy.y())) {
-      OFFROAD_FUZZ_CHECK(r.status == offroad::AStarStatus::InvalidStart && r.cells.empty(),
+      OFFROAD_FUZZ_CHECK(r.status == offroad::AStarStatus::kInvalidStart && r.cells.empty(),
                          "NaN start not InvalidStart");
       return 0;
     }

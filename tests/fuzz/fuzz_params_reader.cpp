@@ -14,7 +14,7 @@
 
 #include "fuzz_check.hpp"
 #include "offroad/core/error.hpp"
-#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
 

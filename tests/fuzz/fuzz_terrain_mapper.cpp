@@ -33,7 +33,7 @@
 #include "fuzz_check.hpp"
 #include "fuzz_input.hpp"
 #include "offroad/core/error.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 
 namespace {
 

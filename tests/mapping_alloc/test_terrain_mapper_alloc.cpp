@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "offroad/io/kitti_reader.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
 
 #include "offroad_alloc_counter.hpp"

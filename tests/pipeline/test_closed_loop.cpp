@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/closed_loop.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"
 

@@ -12,7 +12,7 @@
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/pipeline/pipeline.hpp"
+#include "offroad/compose/pipeline.hpp"
 
 namespace {
 
@@ -193,7 +193,7 @@ TEST(Pipeline, ProjectsAFarGoalOntoTheMap) {
   EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
   ASSERT_TRUE(p.has_path());
   EXPECT_TRUE(p.path().goal_projected);
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::Reached);
+  EXPECT_EQ(p.path().status, offroad::AStarStatus::kReached);
   // The path ends at the map's corner cell towards the goal (the clamp of the goal into the map).
   const GridGeometry& g = p.mapper().geometry;
   EXPECT_EQ(p.path().end_cell, Eigen::Vector2i(g.width - 1, g.height - 1));

@@ -8,7 +8,7 @@
 
 #include "common/closed_loop_driver.hpp"
 #include "offroad/core/math.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace offroad::test {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "common/closed_loop.hpp"
-#include "offroad/hardware/warthog_vlp32c_threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"
 

@@ -21,9 +21,9 @@
 
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
-#include "offroad/pipeline/pipeline.hpp"
-#include "offroad/pipeline/threaded_pipeline.hpp"
-#include "offroad/pipeline/triple_buffer.hpp"
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/threaded_pipeline.hpp"
+#include "offroad/compose/triple_buffer.hpp"
 #include "offroad_test_data.hpp"
 
 namespace {

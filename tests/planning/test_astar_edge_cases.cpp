@@ -78,7 +78,7 @@ TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
   offroad::AStarGrid astar;
   // Far to the right and above: the closest map cell is the top-right corner (19, 9).
   const auto r = astar.plan(world.view(), {2, 2}, {500, 40});
-  ASSERT_EQ(r.status, AStarStatus::Reached);
+  ASSERT_EQ(r.status, AStarStatus::kReached);
   EXPECT_TRUE(r.goal_projected);
   EXPECT_EQ(r.goal_cell, Eigen::Vector2i(19, 9));
   EXPECT_EQ(r.end_cell, Eigen::Vector2i(19, 9));
@@ -88,7 +88,7 @@ TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
   // The same through world points: the goal 100 m to the left projects onto column 0.
   const Eigen::Vector2d start_xy = world.geometry.cell_center(15, 3);
   const auto w = astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-100.0, start_xy.y()));
-  ASSERT_EQ(w.status, AStarStatus::Reached);
+  ASSERT_EQ(w.status, AStarStatus::kReached);
   EXPECT_TRUE(w.goal_projected);
   EXPECT_EQ(w.start_cell, Eigen::Vector2i(15, 3));
   EXPECT_EQ(w.goal_cell, Eigen::Vector2i(0, 3));
@@ -97,8 +97,8 @@ TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
   // Inside the map nothing is projected.
   const auto inside = astar.plan(world.view(), {2, 2}, {3, 3});
   EXPECT_FALSE(inside.goal_projected);
-  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(NAN, 0.0)).status, AStarStatus::InvalidGoal);
-  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(NAN, 0.0)).status, AStarStatus::kInvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status, AStarStatus::kInvalidStart);
 }
 
 /// World goals at 1e9 m (and 1e300 m) are projected into the map like any outside goal; a start
@@ -121,7 +121,7 @@ TEST(AStarGridEdgeCases, GoalABillionMetresAwayIsProjected) {
                         {{-1e9, -1e9}, {0, 0}}};
   for (const Case& c : cases) {
     const auto r = astar.plan_world(world.view(), start_xy, c.goal);
-    ASSERT_EQ(r.status, AStarStatus::Reached) << c.goal.transpose();
+    ASSERT_EQ(r.status, AStarStatus::kReached) << c.goal.transpose();
     EXPECT_TRUE(r.goal_projected);
     EXPECT_EQ(r.goal_cell, c.cell);
     EXPECT_EQ(r.end_cell, c.cell);
@@ -130,10 +130,10 @@ TEST(AStarGridEdgeCases, GoalABillionMetresAwayIsProjected) {
     EXPECT_EQ(r.cost, direct.cost);
     EXPECT_EQ(r.cells, direct.cells);
   }
-  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(1e9, 0.0), start_xy).status, AStarStatus::InvalidStart);
-  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(-1e300, 1e300), start_xy).status, AStarStatus::InvalidStart);
-  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(1e9, NAN)).status, AStarStatus::InvalidGoal);
-  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-INFINITY, 0.0)).status, AStarStatus::InvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(1e9, 0.0), start_xy).status, AStarStatus::kInvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(-1e300, 1e300), start_xy).status, AStarStatus::kInvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(1e9, NAN)).status, AStarStatus::kInvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-INFINITY, 0.0)).status, AStarStatus::kInvalidGoal);
 }
 
 TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
@@ -156,12 +156,12 @@ TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
     const auto ref = world.reference();
     const auto [best_d2, best_cost] = closest_reachable(ref, start, goal);
     for (auto h :
-         {offroad::AStarHeuristic::Euclidean, offroad::AStarHeuristic::Octile, offroad::AStarHeuristic::Zero}) {
+         {offroad::AStarHeuristic::kEuclidean, offroad::AStarHeuristic::kOctile, offroad::AStarHeuristic::kZero}) {
       offroad::AStarGridParams params;
       params.heuristic = h;
       offroad::AStarGrid astar(params);
       const auto r = astar.plan(world.view(), start, goal);
-      ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "trial " << trial;
+      ASSERT_EQ(r.status, AStarStatus::kReachedClosest) << "trial " << trial;
       EXPECT_EQ(d2(r.end_cell, goal), best_d2) << "trial " << trial;
       // Among equally close cells any may be chosen; the path to it must be optimal.
       const double to_end = ref.dijkstra(0, 0)[static_cast<std::size_t>(r.end_cell.y() * 25 + r.end_cell.x())];
@@ -170,7 +170,7 @@ TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
       EXPECT_NEAR(ref.check_path(r.cells, start, r.end_cell), r.cost, 1e-9 * std::max(1.0, r.cost));
       params.fallback_to_closest = false;
       astar.set_params(params);
-      EXPECT_EQ(astar.plan(world.view(), start, goal).status, AStarStatus::NoPath);
+      EXPECT_EQ(astar.plan(world.view(), start, goal).status, AStarStatus::kNoPath);
     }
   }
 }
@@ -192,13 +192,13 @@ TEST(AStarGridEdgeCases, UnreachableGoalFallsBackToTheClosestReachableCell) {
   EXPECT_EQ(best_d2, 25.0);  // (17, 9) or (22, 4) etc.: five cells away
   offroad::AStarGrid astar;
   const auto r = astar.plan(world.view(), {1, 1}, goal);
-  ASSERT_EQ(r.status, AStarStatus::ReachedClosest);
+  ASSERT_EQ(r.status, AStarStatus::kReachedClosest);
   EXPECT_EQ(d2(r.end_cell, goal), best_d2);
   EXPECT_NEAR(r.cost, best_cost, 1e-9 * best_cost);
   // Every free cell outside the box was expanded: that is what proves nothing closer exists.
   EXPECT_EQ(r.expansions, static_cast<std::size_t>(30 * 20 - 4 * 8 - 7 * 7));
   // From inside the pocket the goal is reachable.
-  EXPECT_EQ(astar.plan(world.view(), {20, 7}, goal).status, AStarStatus::Reached);
+  EXPECT_EQ(astar.plan(world.view(), {20, 7}, goal).status, AStarStatus::kReached);
 }
 
 TEST(AStarGridEdgeCases, UnreachableGoalProbeStopsEarlyWithTheSameAnswer) {
@@ -223,7 +223,7 @@ TEST(AStarGridEdgeCases, UnreachableGoalProbeStopsEarlyWithTheSameAnswer) {
     params.unreachable_probe_cells = probe;
     offroad::AStarGrid astar(params);
     const auto r = astar.plan(world.view(), {1, 1}, goal);
-    ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "probe " << probe;
+    ASSERT_EQ(r.status, AStarStatus::kReachedClosest) << "probe " << probe;
     EXPECT_EQ(d2(r.end_cell, goal), best_d2) << "probe " << probe;
     const double expected = dist[static_cast<std::size_t>(r.end_cell.y() * 120 + r.end_cell.x())];
     EXPECT_NEAR(r.cost, expected, 1e-9 * expected) << "probe " << probe;
@@ -253,7 +253,7 @@ TEST(AStarGridEdgeCases, UnreachableProbeMatchesBruteForceOnRandomGrids) {
     (void)best_cost;
     offroad::AStarGridParams params;
     params.unreachable_probe_cells = 1 + static_cast<std::size_t>(rng() % 40);
-    params.corner_cutting = trial % 2 ? offroad::CornerCutting::Allowed : offroad::CornerCutting::Forbidden;
+    params.corner_cutting = trial % 2 ? offroad::CornerCutting::kAllowed : offroad::CornerCutting::kForbidden;
     offroad::test::RefGrid cut_ref = ref;
     cut_ref.corner_cutting = trial % 2 == 1;
     const auto cut_dist = cut_ref.dijkstra(0, 0);
@@ -263,10 +263,10 @@ TEST(AStarGridEdgeCases, UnreachableProbeMatchesBruteForceOnRandomGrids) {
     const auto r = astar.plan(world.view(), {0, 0}, goal);
     const double goal_cost = cut_dist[static_cast<std::size_t>(goal.y() * 20 + goal.x())];
     if (goal_cost < offroad::test::RefGrid::kInf) {
-      ASSERT_EQ(r.status, AStarStatus::Reached) << "trial " << trial;
+      ASSERT_EQ(r.status, AStarStatus::kReached) << "trial " << trial;
       EXPECT_NEAR(r.cost, goal_cost, 1e-9 * std::max(1.0, goal_cost));
     } else {
-      ASSERT_EQ(r.status, AStarStatus::ReachedClosest) << "trial " << trial;
+      ASSERT_EQ(r.status, AStarStatus::kReachedClosest) << "trial " << trial;
       EXPECT_EQ(d2(r.end_cell, goal), cut_d2) << "trial " << trial;
       const double expected = cut_dist[static_cast<std::size_t>(r.end_cell.y() * 20 + r.end_cell.x())];
       EXPECT_NEAR(r.cost, expected, 1e-9 * std::max(1.0, expected)) << "trial " << trial;
@@ -288,7 +288,7 @@ TEST(AStarGridEdgeCases, StartInLethalEscapesToTheNearestFreeCell) {
   offroad::AStarGrid astar;
   const Eigen::Vector2i start(7, 8);
   const auto r = astar.plan(world.view(), start, {14, 14});
-  ASSERT_EQ(r.status, AStarStatus::Reached);
+  ASSERT_EQ(r.status, AStarStatus::kReached);
   EXPECT_TRUE(r.start_escaped);
   // Brute force: nearest free cell to (7, 8).
   double nearest = 1e300;
@@ -306,23 +306,23 @@ TEST(AStarGridEdgeCases, StartInLethalEscapesToTheNearestFreeCell) {
   offroad::AStarGridParams params;
   params.max_start_escape_m = 0.2 * std::sqrt(nearest) - 1e-3;
   astar.set_params(params);
-  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::kInvalidStart);
   params.max_start_escape_m = 0.2 * std::sqrt(nearest) + 1e-3;
   astar.set_params(params);
-  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::Reached);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::kReached);
   params.max_start_escape_m = 0.0;
   astar.set_params(params);
-  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(world.view(), start, {14, 14}).status, AStarStatus::kInvalidStart);
   // A start outside the map is invalid, never projected.
-  EXPECT_EQ(astar.plan(world.view(), {-1, 3}, {14, 14}).status, AStarStatus::InvalidStart);
-  EXPECT_EQ(astar.plan(world.view(), {3, 15}, {14, 14}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(world.view(), {-1, 3}, {14, 14}).status, AStarStatus::kInvalidStart);
+  EXPECT_EQ(astar.plan(world.view(), {3, 15}, {14, 14}).status, AStarStatus::kInvalidStart);
 }
 
 TEST(AStarGridEdgeCases, StartEqualsGoalAndOneByOneMaps) {
   World world(6, 4);
   offroad::AStarGrid astar;
   const auto same = astar.plan(world.view(), {3, 2}, {3, 2});
-  ASSERT_EQ(same.status, AStarStatus::Reached);
+  ASSERT_EQ(same.status, AStarStatus::kReached);
   EXPECT_EQ(same.cost, 0.0);
   ASSERT_EQ(same.cells.size(), 1u);
   EXPECT_EQ(same.cells[0], Eigen::Vector2i(3, 2));
@@ -330,16 +330,16 @@ TEST(AStarGridEdgeCases, StartEqualsGoalAndOneByOneMaps) {
 
   World one(1, 1, 0.25);
   const auto a = astar.plan(one.view(), {0, 0}, {0, 0});
-  ASSERT_EQ(a.status, AStarStatus::Reached);
+  ASSERT_EQ(a.status, AStarStatus::kReached);
   EXPECT_EQ(a.cost, 0.0);
   EXPECT_EQ(a.points.at(0), Eigen::Vector2d(0.125, 0.125));
   const auto b = astar.plan(one.view(), {0, 0}, {10, -3});  // projected onto the only cell
-  EXPECT_EQ(b.status, AStarStatus::Reached);
+  EXPECT_EQ(b.status, AStarStatus::kReached);
   EXPECT_TRUE(b.goal_projected);
   one.block(0, 0);
-  EXPECT_EQ(astar.plan(one.view(), {0, 0}, {0, 0}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(one.view(), {0, 0}, {0, 0}).status, AStarStatus::kInvalidStart);
   World empty(0, 0);
-  EXPECT_EQ(astar.plan(empty.view(), {0, 0}, {0, 0}).status, AStarStatus::InvalidStart);
+  EXPECT_EQ(astar.plan(empty.view(), {0, 0}, {0, 0}).status, AStarStatus::kInvalidStart);
 }
 
 TEST(AStarGridEdgeCases, ExpansionBudgetReturnsTheBestPartialPath) {
@@ -347,14 +347,14 @@ TEST(AStarGridEdgeCases, ExpansionBudgetReturnsTheBestPartialPath) {
   for (int y = 0; y < 90; ++y) world.block(50, y);
   const auto ref = world.reference();
   offroad::AStarGridParams params;
-  params.heuristic = offroad::AStarHeuristic::Octile;
+  params.heuristic = offroad::AStarHeuristic::kOctile;
   offroad::AStarGrid astar(params);
   const auto full = astar.plan(world.view(), {10, 10}, {90, 10});
-  ASSERT_EQ(full.status, AStarStatus::Reached);
+  ASSERT_EQ(full.status, AStarStatus::kReached);
   params.max_expansions = full.expansions / 4;
   astar.set_params(params);
   const auto partial = astar.plan(world.view(), {10, 10}, {90, 10});
-  ASSERT_EQ(partial.status, AStarStatus::BudgetExhausted);
+  ASSERT_EQ(partial.status, AStarStatus::kBudgetExhausted);
   EXPECT_EQ(partial.expansions, params.max_expansions);
   EXPECT_TRUE(partial.has_path());
   EXPECT_LT(d2(partial.end_cell, {90, 10}), d2({10, 10}, {90, 10}));
@@ -365,7 +365,7 @@ TEST(AStarGridEdgeCases, ExpansionBudgetReturnsTheBestPartialPath) {
   EXPECT_NEAR(ref.check_path(partial.cells, {10, 10}, partial.end_cell), partial.cost, 1e-9 * expected);
   params.max_expansions = full.expansions;
   astar.set_params(params);
-  EXPECT_EQ(astar.plan(world.view(), {10, 10}, {90, 10}).status, AStarStatus::Reached);
+  EXPECT_EQ(astar.plan(world.view(), {10, 10}, {90, 10}).status, AStarStatus::kReached);
 }
 
 TEST(AStarGridEdgeCases, ShortcutKeepsEndsAndStaysInSight) {
@@ -377,7 +377,7 @@ TEST(AStarGridEdgeCases, ShortcutKeepsEndsAndStaysInSight) {
   params.shortcut = true;
   offroad::AStarGrid astar(params);
   const auto r = astar.plan(world.view(), {2, 2}, {58, 38});
-  ASSERT_EQ(r.status, AStarStatus::Reached);
+  ASSERT_EQ(r.status, AStarStatus::kReached);
   ASSERT_GE(r.shortcut.size(), 2u);
   EXPECT_LT(r.shortcut.size(), r.points.size());
   EXPECT_EQ(r.shortcut.front(), r.points.front());
@@ -416,12 +416,12 @@ TEST(AStarGridEdgeCases, ShortcutNeverSqueezesBetweenDiagonalObstacles) {
   params.shortcut = true;
   params.fallback_to_closest = false;
   offroad::AStarGrid astar(params);
-  EXPECT_EQ(astar.plan(world.view(), {0, 0}, {2, 2}).status, AStarStatus::NoPath);
+  EXPECT_EQ(astar.plan(world.view(), {0, 0}, {2, 2}).status, AStarStatus::kNoPath);
   // With corner cutting the path exists and its shortcut is the one straight segment.
-  params.corner_cutting = offroad::CornerCutting::Allowed;
+  params.corner_cutting = offroad::CornerCutting::kAllowed;
   astar.set_params(params);
   const auto r = astar.plan(world.view(), {0, 0}, {2, 2});
-  ASSERT_EQ(r.status, AStarStatus::Reached);
+  ASSERT_EQ(r.status, AStarStatus::kReached);
   EXPECT_NEAR(r.cost, 2.0 * std::sqrt(2.0), 1e-12);
   // The supercover checks the cells beside each corner, which are lethal: the shortcut keeps every cell.
   EXPECT_EQ(r.shortcut.size(), 3u);
@@ -464,10 +464,10 @@ TEST(AStarGridEdgeCases, ManyGenerationsStayCorrect) {
     astar.plan(world.view(), {0, 0}, {x, y}, result);
     const double expected = dist[static_cast<std::size_t>(y * 16 + x)];
     if (expected < offroad::test::RefGrid::kInf) {
-      ASSERT_EQ(result.status, AStarStatus::Reached);
+      ASSERT_EQ(result.status, AStarStatus::kReached);
       ASSERT_NEAR(result.cost, expected, 1e-9 * std::max(1.0, expected));
     } else {
-      ASSERT_EQ(result.status, AStarStatus::ReachedClosest);
+      ASSERT_EQ(result.status, AStarStatus::kReachedClosest);
     }
   }
 }
@@ -512,11 +512,11 @@ TEST(AStarGridEdgeCases, ManyGenerationsOnAGradedMapStayCorrect) {
     astar.plan(world.view(), s, g, result);
     const double expected = ref.dijkstra(s.x(), s.y())[static_cast<std::size_t>(g.y() * 24 + g.x())];
     if (expected < offroad::test::RefGrid::kInf) {
-      ASSERT_EQ(result.status, AStarStatus::Reached) << "search " << i;
+      ASSERT_EQ(result.status, AStarStatus::kReached) << "search " << i;
       ASSERT_NEAR(result.cost, expected, 1e-6 * std::max(1.0, expected)) << "search " << i;
       ++reached;
     } else {
-      ASSERT_EQ(result.status, AStarStatus::ReachedClosest) << "search " << i;
+      ASSERT_EQ(result.status, AStarStatus::kReachedClosest) << "search " << i;
       const auto [best_d2, best_cost] = closest_reachable(ref, s, g);
       ASSERT_EQ(d2(result.end_cell, g), best_d2) << "search " << i;
       ASSERT_NEAR(result.cost, best_cost, 1e-6 * std::max(1.0, best_cost)) << "search " << i;
@@ -565,7 +565,7 @@ TEST(AStarGridParams, ValidateNamesTheField) {
   p.distance_weight = -1.0;
   EXPECT_THROW(astar.set_params(p), offroad::InvalidParameter);
   EXPECT_EQ(astar.params().distance_weight, 1.0);
-  EXPECT_STREQ(offroad::to_string(AStarStatus::ReachedClosest), "ReachedClosest");
+  EXPECT_STREQ(offroad::to_string(AStarStatus::kReachedClosest), "reached_closest");
 }
 
 }  // namespace

@@ -52,7 +52,7 @@ void solve_all(const std::filesystem::path& map_path, const std::filesystem::pat
 
   offroad::AStarGridParams params;
   params.heuristic = heuristic;
-  params.corner_cutting = offroad::CornerCutting::Forbidden;
+  params.corner_cutting = offroad::CornerCutting::kForbidden;
   offroad::AStarGrid astar(params);
   offroad::AStarResult result;
   const std::size_t stride = problem_stride() * extra_stride;
@@ -65,7 +65,7 @@ void solve_all(const std::filesystem::path& map_path, const std::filesystem::pat
     const Eigen::Vector2i start(p.start_x, p.start_y);
     const Eigen::Vector2i goal(p.goal_x, p.goal_y);
     astar.plan(view, start, goal, result);
-    ASSERT_EQ(result.status, offroad::AStarStatus::Reached) << scen_path << ":" << p.line;
+    ASSERT_EQ(result.status, offroad::AStarStatus::kReached) << scen_path << ":" << p.line;
     ASSERT_FALSE(result.start_escaped);
     // The published lengths have 8 decimals (Berlin, random) or 6 significant digits (den520d):
     // a relative tolerance of 1e-5 covers both, and is far below one diagonal-vs-straight change.
@@ -84,14 +84,14 @@ class MovingAiData : public ::testing::TestWithParam<std::string> {};
 TEST_P(MovingAiData, OctileSolvesEveryProblemOptimally) {
   OFFROAD_REQUIRE_DATA(map, "movingai/" + GetParam() + ".map");
   OFFROAD_REQUIRE_DATA(scen, "movingai/" + GetParam() + ".map.scen");
-  solve_all(map, scen, offroad::AStarHeuristic::Octile, 1);
+  solve_all(map, scen, offroad::AStarHeuristic::kOctile, 1);
 }
 
 // The paper's heuristic expands about twice as many cells: every 4th problem (and the last) is enough.
 TEST_P(MovingAiData, EuclideanSolvesEveryFourthProblemOptimally) {
   OFFROAD_REQUIRE_DATA(map, "movingai/" + GetParam() + ".map");
   OFFROAD_REQUIRE_DATA(scen, "movingai/" + GetParam() + ".map.scen");
-  solve_all(map, scen, offroad::AStarHeuristic::Euclidean, 4);
+  solve_all(map, scen, offroad::AStarHeuristic::kEuclidean, 4);
 }
 
 std::string map_name(const ::testing::TestParamInfo<std::string>& param_info) {

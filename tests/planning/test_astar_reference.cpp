@@ -45,7 +45,7 @@ void run_random_weighted(const Case& c, std::uint64_t seed) {
     ref.distance_weight = 0.5 + unit(rng);
     ref.cost_weight = trial % 3 == 0 ? 0.0 : 2.0 * unit(rng);
     ref.min_cell_cost = trial % 4 == 0 ? 0.5 : 0.0;
-    ref.corner_cutting = c.corner == CornerCutting::Allowed;
+    ref.corner_cutting = c.corner == CornerCutting::kAllowed;
     ref.cost.resize(static_cast<std::size_t>(w * h));
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
@@ -86,10 +86,10 @@ void run_random_weighted(const Case& c, std::uint64_t seed) {
       const double expected = dist[static_cast<std::size_t>(g.y() * w + g.x())];
       astar.plan(view, s, g, result);
       if (!(expected < offroad::test::RefGrid::kInf)) {
-        EXPECT_EQ(result.status, offroad::AStarStatus::NoPath) << "trial " << trial << " query " << q;
+        EXPECT_EQ(result.status, offroad::AStarStatus::kNoPath) << "trial " << trial << " query " << q;
         continue;
       }
-      ASSERT_EQ(result.status, offroad::AStarStatus::Reached) << "trial " << trial << " query " << q;
+      ASSERT_EQ(result.status, offroad::AStarStatus::kReached) << "trial " << trial << " query " << q;
       // The planner keeps per-cell factors in float: a relative 1e-6 covers their rounding.
       EXPECT_NEAR(result.cost, expected, 1e-6 * std::max(1.0, expected)) << "trial " << trial << " query " << q;
       EXPECT_NEAR(ref.check_path(result.cells, s, g), expected, 1e-6 * std::max(1.0, expected));
@@ -120,14 +120,14 @@ TEST_P(AStarVsDijkstra, SameOptimalCostDoubleSource) {
 }
 
 const Case kCases[] = {
-    {AStarHeuristic::Euclidean, CornerCutting::Forbidden}, {AStarHeuristic::Euclidean, CornerCutting::Allowed},
-    {AStarHeuristic::Octile, CornerCutting::Forbidden},    {AStarHeuristic::Octile, CornerCutting::Allowed},
-    {AStarHeuristic::Zero, CornerCutting::Forbidden},      {AStarHeuristic::Zero, CornerCutting::Allowed}};
+    {AStarHeuristic::kEuclidean, CornerCutting::kForbidden}, {AStarHeuristic::kEuclidean, CornerCutting::kAllowed},
+    {AStarHeuristic::kOctile, CornerCutting::kForbidden},    {AStarHeuristic::kOctile, CornerCutting::kAllowed},
+    {AStarHeuristic::kZero, CornerCutting::kForbidden},      {AStarHeuristic::kZero, CornerCutting::kAllowed}};
 
 std::string case_name(const ::testing::TestParamInfo<Case>& param_info) {
   const char* names[] = {"Euclidean", "Octile", "Zero"};
   return std::string(names[static_cast<int>(param_info.param.heuristic)]) +
-         (param_info.param.corner == CornerCutting::Allowed ? "CornerCutting" : "NoCornerCutting");
+         (param_info.param.corner == CornerCutting::kAllowed ? "CornerCutting" : "NoCornerCutting");
 }
 
 INSTANTIATE_TEST_SUITE_P(Policies, AStarVsDijkstra, ::testing::ValuesIn(kCases), case_name);
@@ -163,7 +163,7 @@ TEST(AStarGridSources, PlainOccupancyArrayMatchesDijkstra) {
     ref.cost[0] = 0.0;
     const std::vector<double> dist = ref.dijkstra(0, 0);
     offroad::AStarGridParams params;
-    params.heuristic = AStarHeuristic::Octile;
+    params.heuristic = AStarHeuristic::kOctile;
     params.fallback_to_closest = false;
     offroad::AStarGrid astar(params);
     for (int gy = 0; gy < occ.h; gy += 3) {
@@ -172,12 +172,12 @@ TEST(AStarGridSources, PlainOccupancyArrayMatchesDijkstra) {
         const auto result = astar.plan(occ, {0, 0}, {gx, gy});
         const double expected = dist[static_cast<std::size_t>(gy * occ.w + gx)];
         if (expected < offroad::test::RefGrid::kInf) {
-          ASSERT_EQ(result.status, offroad::AStarStatus::Reached);
+          ASSERT_EQ(result.status, offroad::AStarStatus::kReached);
           EXPECT_NEAR(result.cost, expected, 1e-9 * std::max(1.0, expected));
           // No geometry(): unit cells with cell (0, 0) at the origin.
           EXPECT_EQ(result.points.back(), Eigen::Vector2d(gx + 0.5, gy + 0.5));
         } else {
-          EXPECT_EQ(result.status, offroad::AStarStatus::NoPath);
+          EXPECT_EQ(result.status, offroad::AStarStatus::kNoPath);
         }
       }
     }
@@ -195,7 +195,7 @@ TEST(AStarGridSources, BoolGridViewAndStridedCostView) {
   geometry.height = 3;
   offroad::AStarGrid astar;
   const auto a = astar.plan(offroad::GridView<const bool>(occ, geometry), {0, 0}, {2, 2});
-  ASSERT_EQ(a.status, offroad::AStarStatus::Reached);
+  ASSERT_EQ(a.status, offroad::AStarStatus::kReached);
   EXPECT_NEAR(a.cost, 4.0, 1e-12);  // around the centre, no corner cutting: four straight steps
 
   std::vector<float> wide(3 * 5, std::numeric_limits<float>::infinity());
@@ -204,7 +204,7 @@ TEST(AStarGridSources, BoolGridViewAndStridedCostView) {
   }
   const offroad::CostView view(wide.data(), 5, geometry);
   const auto b = astar.plan(view, {0, 0}, {2, 2});
-  ASSERT_EQ(b.status, offroad::AStarStatus::Reached);
+  ASSERT_EQ(b.status, offroad::AStarStatus::kReached);
   EXPECT_NEAR(b.cost, 2.0 * std::sqrt(2.0), 1e-12);
 }
 

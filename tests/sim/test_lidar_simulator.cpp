@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
 #include "offroad_test_data.hpp"

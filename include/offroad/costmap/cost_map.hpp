@@ -20,7 +20,7 @@
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/costmap/inflation.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/filters/detail/bit_select.hpp"
+#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 

@@ -59,7 +59,7 @@ enum class MeasurementStatus : std::uint8_t {
 /// Number of MeasurementStatus values (for per-status counter arrays).
 inline constexpr int kMeasurementStatusCount = 7;
 
-/// A short fixed name for logs ("accepted", "gate", ...); never allocates.
+/// A short fixed name for logs ("accepted", "gate", "too_old", ...: snake_case like every to_string); never allocates.
 inline const char* to_string(MeasurementStatus status) {
   switch (status) {
     case MeasurementStatus::kAccepted:
@@ -67,15 +67,15 @@ inline const char* to_string(MeasurementStatus status) {
     case MeasurementStatus::kRejectedGate:
       return "gate";
     case MeasurementStatus::kRejectedNonFinite:
-      return "non-finite";
+      return "non_finite";
     case MeasurementStatus::kRejectedNumerical:
       return "numerical";
     case MeasurementStatus::kRejectedTooOld:
-      return "too-old";
+      return "too_old";
     case MeasurementStatus::kRejectedFuture:
       return "future";
     case MeasurementStatus::kRejectedNotInitialized:
-      return "not-initialized";
+      return "not_initialized";
   }
   return "unknown";
 }

@@ -18,7 +18,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/filters/detail/bit_select.hpp"
+#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 

@@ -7,7 +7,7 @@
 /// ParseError at the line that set the offending field. `to_text()` writes the current values back
 /// in the same format (numbers in their shortest round-trip form), so a file can be generated from
 /// the defaults. The binding is generic: which Params it describes is up to the caller (see
-/// pipeline/pipeline_params_file.hpp and hardware/warthog_vlp32c_params_file.hpp).
+/// presets/warthog_vlp32c/pipeline_params_file.hpp and presets/warthog_vlp32c/params_file.hpp).
 
 #include <charconv>
 #include <cstddef>

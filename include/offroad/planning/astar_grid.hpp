@@ -38,21 +38,21 @@ namespace offroad {
 
 /// Heuristic policy. All are multiplied by the cheapest step per metre (admissible on weighted grids).
 enum class AStarHeuristic : std::uint8_t {
-  Euclidean,  ///< straight-line distance: the paper's choice
-  Octile,     ///< exact 8-connected distance on a free grid: tighter, fewer expansions
-  Zero,       ///< no heuristic: Dijkstra
+  kEuclidean,  ///< straight-line distance: the paper's choice
+  kOctile,     ///< exact 8-connected distance on a free grid: tighter, fewer expansions
+  kZero,       ///< no heuristic: Dijkstra
 };
 
 /// Whether a diagonal move may squeeze past a lethal orthogonal neighbour.
 enum class CornerCutting : std::uint8_t {
-  Forbidden,  ///< a diagonal needs both orthogonal neighbours free (the MovingAI rule)
-  Allowed,    ///< only the target cell must be free
+  kForbidden,  ///< a diagonal needs both orthogonal neighbours free (the MovingAI rule)
+  kAllowed,    ///< only the target cell must be free
 };
 
 /// Configuration of AStarGrid.
 struct AStarGridParams {
-  AStarHeuristic heuristic = AStarHeuristic::Euclidean;
-  CornerCutting corner_cutting = CornerCutting::Forbidden;
+  AStarHeuristic heuristic = AStarHeuristic::kEuclidean;
+  CornerCutting corner_cutting = CornerCutting::kForbidden;
   /// Cost per metre travelled over a cell of cost min_cell_cost (> 0).
   double distance_weight = 1.0;
   /// Cost per metre per unit of cell cost (>= 0).
@@ -82,46 +82,46 @@ struct AStarGridParams {
     require(std::isfinite(cost_weight) && cost_weight >= 0.0, "cost_weight", "must be finite and >= 0");
     require(std::isfinite(min_cell_cost) && min_cell_cost >= 0.0, "min_cell_cost", "must be finite and >= 0");
     require(max_start_escape_m >= 0.0, "max_start_escape_m", "must be >= 0 (infinity for no limit)");
-    require(heuristic == AStarHeuristic::Euclidean || heuristic == AStarHeuristic::Octile ||
-                heuristic == AStarHeuristic::Zero,
+    require(heuristic == AStarHeuristic::kEuclidean || heuristic == AStarHeuristic::kOctile ||
+                heuristic == AStarHeuristic::kZero,
             "heuristic", "unknown value");
-    require(corner_cutting == CornerCutting::Forbidden || corner_cutting == CornerCutting::Allowed, "corner_cutting",
+    require(corner_cutting == CornerCutting::kForbidden || corner_cutting == CornerCutting::kAllowed, "corner_cutting",
             "unknown value");
   }
 };
 
 /// Outcome of a search.
 enum class AStarStatus : std::uint8_t {
-  Reached,          ///< the path ends at the goal (after projection into the map)
-  ReachedClosest,   ///< goal lethal or unreachable: the path ends at the reachable cell closest to it
-  BudgetExhausted,  ///< max_expansions spent: the path ends at the expanded cell closest to the goal
-  NoPath,           ///< goal lethal or unreachable and fallback_to_closest is off
-  InvalidStart,     ///< start outside the map, or lethal with no free cell within max_start_escape_m
-  InvalidGoal,      ///< goal coordinates not finite
+  kReached,          ///< the path ends at the goal (after projection into the map)
+  kReachedClosest,   ///< goal lethal or unreachable: the path ends at the reachable cell closest to it
+  kBudgetExhausted,  ///< max_expansions spent: the path ends at the expanded cell closest to the goal
+  kNoPath,           ///< goal lethal or unreachable and fallback_to_closest is off
+  kInvalidStart,     ///< start outside the map, or lethal with no free cell within max_start_escape_m
+  kInvalidGoal,      ///< goal coordinates not finite
 };
 
 /// Name of a status, for logs and tools.
 inline const char* to_string(AStarStatus status) {
   switch (status) {
-    case AStarStatus::Reached:
-      return "Reached";
-    case AStarStatus::ReachedClosest:
-      return "ReachedClosest";
-    case AStarStatus::BudgetExhausted:
-      return "BudgetExhausted";
-    case AStarStatus::NoPath:
-      return "NoPath";
-    case AStarStatus::InvalidStart:
-      return "InvalidStart";
-    case AStarStatus::InvalidGoal:
-      return "InvalidGoal";
+    case AStarStatus::kReached:
+      return "reached";
+    case AStarStatus::kReachedClosest:
+      return "reached_closest";
+    case AStarStatus::kBudgetExhausted:
+      return "budget_exhausted";
+    case AStarStatus::kNoPath:
+      return "no_path";
+    case AStarStatus::kInvalidStart:
+      return "invalid_start";
+    case AStarStatus::kInvalidGoal:
+      return "invalid_goal";
   }
-  return "Unknown";
+  return "unknown";
 }
 
 /// Result of AStarGrid::plan. Reuse one object across searches: its vectors keep their capacity.
 struct AStarResult {
-  AStarStatus status = AStarStatus::NoPath;
+  AStarStatus status = AStarStatus::kNoPath;
   /// The 8-connected path, start first (the escaped start when start_escaped) to end_cell.
   std::vector<Eigen::Vector2i> cells;
   /// World centre of each cell of `cells` (through the source's GridGeometry).
@@ -143,8 +143,8 @@ struct AStarResult {
 
   /// True when `cells` holds a path (Reached, ReachedClosest or BudgetExhausted).
   bool has_path() const {
-    return status == AStarStatus::Reached || status == AStarStatus::ReachedClosest ||
-           status == AStarStatus::BudgetExhausted;
+    return status == AStarStatus::kReached || status == AStarStatus::kReachedClosest ||
+           status == AStarStatus::kBudgetExhausted;
   }
 };
 
@@ -281,7 +281,7 @@ class AStarGrid {
     const int w = costs.width();
     const int h = costs.height();
     if (w <= 0 || h <= 0 || !geometry.contains(start.x(), start.y())) {
-      out.status = AStarStatus::InvalidStart;
+      out.status = AStarStatus::kInvalidStart;
       return out.status;
     }
     reserve(w, h);
@@ -296,12 +296,12 @@ class AStarGrid {
     const GridGeometry geometry = detail::astar_geometry(costs);
     if (!std::isfinite(goal_xy.x()) || !std::isfinite(goal_xy.y())) {
       reset_result(out);
-      out.status = AStarStatus::InvalidGoal;
+      out.status = AStarStatus::kInvalidGoal;
       return out.status;
     }
     if (!std::isfinite(start_xy.x()) || !std::isfinite(start_xy.y())) {
       reset_result(out);
-      out.status = AStarStatus::InvalidStart;
+      out.status = AStarStatus::kInvalidStart;
       return out.status;
     }
     return plan(costs, world_to_cell(geometry, start_xy), world_to_cell(geometry, goal_xy), out);
@@ -340,7 +340,7 @@ class AStarGrid {
   }
 
   static void reset_result(AStarResult& out) {
-    out.status = AStarStatus::NoPath;
+    out.status = AStarStatus::kNoPath;
     out.cells.clear();
     out.points.clear();
     out.shortcut.clear();
@@ -463,7 +463,7 @@ class AStarGrid {
       const double r_cells = params_.max_start_escape_m / geometry.resolution_m;
       const double max_d2 = std::isfinite(r_cells) ? r_cells * r_cells * (1.0 + 1e-12) : 1e300;
       if (nearest_free(start.x(), start.y(), max_d2, start) < 0) {
-        out.status = AStarStatus::InvalidStart;
+        out.status = AStarStatus::kInvalidStart;
         return out.status;
       }
       out.start_escaped = true;
@@ -484,35 +484,35 @@ class AStarGrid {
 
     const double hscale =
         geometry.resolution_m * (params_.distance_weight + params_.cost_weight * params_.min_cell_cost);
-    const bool cut = params_.corner_cutting == CornerCutting::Allowed;
+    const bool cut = params_.corner_cutting == CornerCutting::kAllowed;
     // Uniform costs (occupancy grids, MovingAI) make f a sum of 1 and sqrt(2) steps with many exact
     // ties: the radix heap wins there (1.5 vs 2.8 ms on Berlin_0_512). Graded maps use the bucket
     // queue when the key spread bound is usable (finite, not huge), else the binary heap.
     const double spread = 4.0 * kSqrt2 * static_cast<double>(max_factor_) * 1.0625 + 1e-30;
-    Queue queue = uniform_costs_ ? Queue::Radix : Queue::Binary;
+    Queue queue = uniform_costs_ ? Queue::kRadix : Queue::kBinary;
     // Float keys round by up to an ulp of f; any f is below cells * 2 sqrt(2) * max_factor, so
     // keeping cells under 2^22 keeps rounding far inside the ring's spare half. Larger maps and
     // extreme factors use the binary heap.
     const std::size_t cells = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
     if (!uniform_costs_ && max_factor_ > 0.0f && max_factor_ < 1e6f && cells < (std::size_t{1} << 22)) {
-      queue = Queue::Bucket;
+      queue = Queue::kBucket;
       bucket_inv_width_ = static_cast<double>(kRing / 2) / spread;
     }
     SearchOutcome outcome{};
     switch (params_.heuristic) {
-      case AStarHeuristic::Octile:
-        outcome = dispatch<AStarHeuristic::Octile>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
+      case AStarHeuristic::kOctile:
+        outcome = dispatch<AStarHeuristic::kOctile>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
-      case AStarHeuristic::Euclidean:
-        outcome = dispatch<AStarHeuristic::Euclidean>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
+      case AStarHeuristic::kEuclidean:
+        outcome = dispatch<AStarHeuristic::kEuclidean>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
-      case AStarHeuristic::Zero:
-        outcome = dispatch<AStarHeuristic::Zero>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
+      case AStarHeuristic::kZero:
+        outcome = dispatch<AStarHeuristic::kZero>(cut, queue, start, goal, hscale, goal_lethal, stop_d2);
         break;
     }
     out.expansions = outcome.expansions;
-    if (outcome.status == AStarStatus::ReachedClosest && !params_.fallback_to_closest) {
-      out.status = AStarStatus::NoPath;
+    if (outcome.status == AStarStatus::kReachedClosest && !params_.fallback_to_closest) {
+      out.status = AStarStatus::kNoPath;
       return out.status;
     }
     out.status = outcome.status;
@@ -528,19 +528,19 @@ class AStarGrid {
     double end_g = 0.0;
   };
 
-  enum class Queue : std::uint8_t { Radix, Binary, Bucket };
+  enum class Queue : std::uint8_t { kRadix, kBinary, kBucket };
 
   template <AStarHeuristic H, bool kCut, typename... Args>
   SearchOutcome dispatch_queue(Queue queue, Args&&... args) {
     switch (queue) {
-      case Queue::Radix:
-        return run<H, kCut, Queue::Radix>(std::forward<Args>(args)...);
-      case Queue::Binary:
-        return run<H, kCut, Queue::Binary>(std::forward<Args>(args)...);
-      case Queue::Bucket:
+      case Queue::kRadix:
+        return run<H, kCut, Queue::kRadix>(std::forward<Args>(args)...);
+      case Queue::kBinary:
+        return run<H, kCut, Queue::kBinary>(std::forward<Args>(args)...);
+      case Queue::kBucket:
         break;
     }
-    return run<H, kCut, Queue::Bucket>(std::forward<Args>(args)...);
+    return run<H, kCut, Queue::kBucket>(std::forward<Args>(args)...);
   }
 
   template <AStarHeuristic H, typename... Args>
@@ -551,13 +551,13 @@ class AStarGrid {
 
   template <AStarHeuristic H>
   static double heuristic(int x, int y, int gx, int gy, double hscale) {
-    if constexpr (H == AStarHeuristic::Zero) {
+    if constexpr (H == AStarHeuristic::kZero) {
       (void)x, (void)y, (void)gx, (void)gy, (void)hscale;
       return 0.0;
     } else {
       const double dx = std::abs(static_cast<double>(x - gx));
       const double dy = std::abs(static_cast<double>(y - gy));
-      if constexpr (H == AStarHeuristic::Octile) {
+      if constexpr (H == AStarHeuristic::kOctile) {
         return hscale * (std::max(dx, dy) + (kSqrt2 - 1.0) * std::min(dx, dy));
       } else {
         return hscale * std::sqrt(dx * dx + dy * dy);
@@ -853,24 +853,24 @@ class AStarGrid {
     const std::uint32_t start_index = index_of(start.x(), start.y());
     const std::uint32_t goal_index = index_of(gx, gy);
 
-    SearchOutcome outcome{AStarStatus::ReachedClosest, start_index, 0};
+    SearchOutcome outcome{AStarStatus::kReachedClosest, start_index, 0};
     if (start_index == goal_index) {
-      outcome.status = AStarStatus::Reached;
+      outcome.status = AStarStatus::kReached;
       return outcome;
     }
     const std::size_t budget = params_.max_expansions;
-    if constexpr (kQueue == Queue::Radix) {
+    if constexpr (kQueue == Queue::kRadix) {
       queue_clear();
-    } else if constexpr (kQueue == Queue::Binary) {
+    } else if constexpr (kQueue == Queue::kBinary) {
       binary_clear();
     } else {
       bucket_clear();
     }
     auto push = [this](double f, std::uint32_t node, double g) {
-      if constexpr (kQueue == Queue::Radix) {
+      if constexpr (kQueue == Queue::kRadix) {
         (void)g;
         queue_push(key_of(static_cast<float>(f)), node);
-      } else if constexpr (kQueue == Queue::Binary) {
+      } else if constexpr (kQueue == Queue::kBinary) {
         (void)g;
         binary_push(key_of(static_cast<float>(f)), node);
       } else {
@@ -891,23 +891,23 @@ class AStarGrid {
     for (;;) {
       Entry e;
       double gu;
-      if constexpr (kQueue == Queue::Radix) {
+      if constexpr (kQueue == Queue::kRadix) {
         if (!queue_pop(e)) break;
-      } else if constexpr (kQueue == Queue::Binary) {
+      } else if constexpr (kQueue == Queue::kBinary) {
         if (!binary_pop(e)) break;
       } else {
         if (!bucket_pop(e, gu)) break;
       }
       const std::uint32_t u = e.node;
       if (!open_bits(factor[u])) continue;  // a stale duplicate: the cell was closed with a smaller f
-      if constexpr (kQueue != Queue::Bucket) gu = gs[u];
+      if constexpr (kQueue != Queue::kBucket) gu = gs[u];
       if (budget != 0 && expansions == budget) {
-        outcome.status = AStarStatus::BudgetExhausted;
+        outcome.status = AStarStatus::kBudgetExhausted;
         break;
       }
       ++expansions;
       if (u == goal_index) {
-        outcome.status = AStarStatus::Reached;
+        outcome.status = AStarStatus::kReached;
         best = u;
         best_g = gu;
         break;
@@ -970,7 +970,7 @@ class AStarGrid {
         if (!open_bits(fv)) return;  // closed, lethal or NaN
         const double g_new = gu + (k >= 4 ? kSqrt2 : 1.0) * (fu + static_cast<double>(fv));
         if (tag_generation(tags[v]) == gen) {  // open: closed cells were rejected above
-          if constexpr (kQueue == Queue::Bucket) {
+          if constexpr (kQueue == Queue::kBucket) {
             const std::uint32_t slot = live_[v];
             if (!(g_new < links_[slot].g)) return;
             bucket_unlink(slot);
@@ -978,7 +978,7 @@ class AStarGrid {
             if (!(g_new < gs[v])) return;
           }
         }
-        if constexpr (kQueue != Queue::Bucket) gs[v] = g_new;
+        if constexpr (kQueue != Queue::kBucket) gs[v] = g_new;
         tags[v] = static_cast<Tag>(static_cast<std::uint32_t>(gen_tag) | k);
         // f is summed in double and rounded once, so cells whose exact f ties (common with the
         // octile heuristic) get the same float key and take the LIFO fast path below.

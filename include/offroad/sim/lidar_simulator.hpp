@@ -14,13 +14,13 @@
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
 
 namespace offroad::sim {
 
-/// Parameters of LidarSimulator; the defaults are the VLP-32C of hardware/warthog_vlp32c.hpp.
+/// Parameters of LidarSimulator; the defaults are the VLP-32C of presets/warthog_vlp32c/hardware.hpp.
 struct LidarSimulatorParams {
   /// Vertical angle of each beam (radians, up positive), in firing order.
   std::vector<double> elevation_rad{hardware::kVlp32c.elevation_rad.begin(), hardware::kVlp32c.elevation_rad.end()};

@@ -22,7 +22,7 @@
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/height_field.hpp"
 #include "offroad/sim/obstacle.hpp"
 #include "offroad/sim/sim_random.hpp"

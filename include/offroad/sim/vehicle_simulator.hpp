@@ -3,7 +3,7 @@
 /// A differential-drive ground vehicle on a TerrainWorld: first-order actuator lag, wheel slip,
 /// terrain-following height, roll and pitch, and the sensors the EKF fuses (wheel odometry, IMU
 /// yaw rate and roll/pitch, a VN-300-like heading, GPS position), all seeded. Defaults: the
-/// Clearpath Warthog of hardware/warthog_vlp32c.hpp.
+/// Clearpath Warthog of presets/warthog_vlp32c/hardware.hpp.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -14,7 +14,7 @@
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
 

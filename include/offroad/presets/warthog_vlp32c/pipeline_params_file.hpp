@@ -14,7 +14,7 @@
 
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
-#include "offroad/pipeline/pipeline.hpp"
+#include "offroad/compose/pipeline.hpp"
 
 namespace offroad {
 
@@ -26,9 +26,9 @@ inline void bind_pipeline_params(ParamsBinding& b, PipelineParams& p) {
     const std::string s = "astar";
     b.add_enum(
         s, "heuristic", a.heuristic,
-        {{"euclidean", AStarHeuristic::Euclidean}, {"octile", AStarHeuristic::Octile}, {"zero", AStarHeuristic::Zero}});
+        {{"euclidean", AStarHeuristic::kEuclidean}, {"octile", AStarHeuristic::kOctile}, {"zero", AStarHeuristic::kZero}});
     b.add_enum(s, "corner_cutting", a.corner_cutting,
-               {{"forbidden", CornerCutting::Forbidden}, {"allowed", CornerCutting::Allowed}});
+               {{"forbidden", CornerCutting::kForbidden}, {"allowed", CornerCutting::kAllowed}});
     b.add(s, "distance_weight", a.distance_weight);
     b.add(s, "cost_weight", a.cost_weight);
     b.add(s, "min_cell_cost", a.min_cell_cost);

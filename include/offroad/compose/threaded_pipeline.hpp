@@ -52,8 +52,8 @@
 #include "offroad/core/point_access.hpp"
 #include "offroad/core/pose2.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
-#include "offroad/pipeline/pipeline.hpp"
-#include "offroad/pipeline/triple_buffer.hpp"
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/triple_buffer.hpp"
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad/planning/pure_pursuit.hpp"
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "offroad/hardware/warthog_vlp32c.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad_test_data.hpp"
 
 namespace {

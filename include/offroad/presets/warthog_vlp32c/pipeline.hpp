@@ -2,7 +2,7 @@
 /// \file
 /// `WarthogVlp32cPipeline`: the paper's robot as one object — TerrainMapper, AStarGrid,
 /// ArcSegmentSampler, DiffDriveTracker (iLQR) and PlanarFusion composed by `Pipeline`, with the
-/// paper's parameters (hardware/warthog_vlp32c.hpp, design.md §6) and the tuning of docs/tuning.md.
+/// paper's parameters (presets/warthog_vlp32c/hardware.hpp, design.md §6) and the tuning of docs/tuning.md.
 /// Another robot composes the same `Pipeline` with its own numbers (examples/compose_your_own.cpp).
 
 #include <Eigen/Geometry>
@@ -12,9 +12,9 @@
 
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/costmap/slope_limited_cost.hpp"
-#include "offroad/hardware/warthog_vlp32c.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
-#include "offroad/pipeline/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/compose/pipeline.hpp"
 
 namespace offroad {
 
@@ -108,7 +108,7 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   // ~25 ms); 30 k (~3 ms) bounds the cycle. The closed-loop plans need 1-10 k (docs/tuning.md);
   // a budget hit returns the path to the expanded cell closest to the goal.
   q.astar.max_expansions = 30000;
-  q.astar.heuristic = AStarHeuristic::Euclidean;
+  q.astar.heuristic = AStarHeuristic::kEuclidean;
   // Cost floor 1: cells cheaper than flat, well-seen ground count as such, which makes the
   // Euclidean heuristic (scaled by distance_weight + cost_weight * floor) tight enough that a plan
   // over open ground expands a few thousand cells instead of tens of thousands.

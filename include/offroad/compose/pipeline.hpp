@@ -341,7 +341,7 @@ class PipelinePlanner {
     if (had_path) previous_path_.assign(result_.points.begin(), result_.points.end());
     astar_.plan_world(costs, Eigen::Vector2d(pose.x, pose.y), goal, result_);
     has_path_ = result_.has_path() && !result_.points.empty();
-    if (result_.status == AStarStatus::BudgetExhausted) ++counters.plans_budget_exhausted;
+    if (result_.status == AStarStatus::kBudgetExhausted) ++counters.plans_budget_exhausted;
     // Only two ways to (nearly) the same end are comparable: when the ends differ (the search
     // reached farther, or the old end was a fallback), the new path is always taken.
     if (has_path_ && had_path && !previous_path_.empty() &&

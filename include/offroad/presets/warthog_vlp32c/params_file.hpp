@@ -4,18 +4,18 @@
 /// examples/params/warthog_vlp32c.params): the `[mapper]` section binds TerrainMapperParams
 /// (nested as `grid.`, `rasterizer.`, `fill.`, `cost.`, `cost_map.`) plus the preset's
 /// `lethal_slope` and `lethal_obstacles`; the other sections are PipelineParams'
-/// (pipeline/pipeline_params_file.hpp). A file sets only what it names: every other field keeps
+/// (presets/warthog_vlp32c/pipeline_params_file.hpp). A file sets only what it names: every other field keeps
 /// the value of the base preset. `cost_map.inflation.resolution_m` is not bound (TerrainMapper
 /// overwrites it with `grid.resolution_m`).
 
 #include <string>
 #include <string_view>
 
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
-#include "offroad/mapping/terrain_mapper.hpp"
-#include "offroad/pipeline/pipeline_params_file.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline_params_file.hpp"
 
 namespace offroad {
 

@@ -29,7 +29,7 @@
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/filters/detail/bit_select.hpp"
+#include "offroad/core/bit_select.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"
 #include "offroad/filters/rise_edges.hpp"

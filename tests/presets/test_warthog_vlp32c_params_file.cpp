@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "offroad/core/error.hpp"
-#include "offroad/hardware/warthog_vlp32c_params_file.hpp"
-#include "offroad/hardware/warthog_vlp32c_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
 
@@ -64,7 +64,7 @@ TEST(WarthogParamsFile, TheExampleFileIsThePresetAndNamesEveryField) {
   WarthogVlp32cPipelineParams scrambled = offroad::warthog_vlp32c_pipeline_params(4.0);
   scrambled.mapper.grid.size_cells = 64;
   scrambled.mapper.cost_map.inflation.robot_radius_m = 0.1;
-  scrambled.pipeline.astar.heuristic = offroad::AStarHeuristic::Zero;
+  scrambled.pipeline.astar.heuristic = offroad::AStarHeuristic::kZero;
   scrambled.pipeline.map_frame = offroad::PipelineMapFrame::kWorld;
   scrambled.pipeline.tracker.solver.max_iterations = 3;
   scrambled.pipeline.fusion.gps_antenna_offset_m = Eigen::Vector2d(1.0, 2.0);
@@ -94,7 +94,7 @@ TEST(WarthogParamsFile, AFileChangesOnlyWhatItNames) {
   EXPECT_EQ(w.mapper.grid.size_cells, 256);
   EXPECT_EQ(w.mapper.cost_map.inflation.robot_radius_m, 0.8);
   EXPECT_TRUE(std::isinf(w.lethal_slope));
-  EXPECT_EQ(w.pipeline.astar.heuristic, offroad::AStarHeuristic::Octile);
+  EXPECT_EQ(w.pipeline.astar.heuristic, offroad::AStarHeuristic::kOctile);
   EXPECT_EQ(w.pipeline.astar.max_expansions, 0u);
   EXPECT_EQ(w.pipeline.tracker.solver.max_iterations, 5);
   EXPECT_EQ(w.pipeline.fusion.gps_antenna_offset_m, Eigen::Vector2d(0.25, -0.1));
