@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Branch-free per-cell select for float/double kernels. GCC does not vectorize a floating-point
-/// `c ? a : b` under its default -ftrapping-math (design.md §3), but it does vectorize the same
+/// `c ? a : b` under its default -ftrapping-math (docs/conventions.md, "Hot loops"), but it does vectorize the same
 /// select written as integer bit masks, so the per-cell kernels of filters/ and costmap/ use this.
 
 #include <cstdint>

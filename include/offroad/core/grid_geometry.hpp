@@ -49,7 +49,7 @@ struct GridGeometry {
             (static_cast<double>(origin_gy + iy) + 0.5) * resolution_m};
   }
 
-  /// The vehicle-centred geometry of an n x n view around world point (x, y) (design.md §4):
+  /// The vehicle-centred geometry of an n x n view around world point (x, y) (docs/conventions.md):
   /// view cell (ix, iy) is global cell (floor(x/res) - n/2 + ix, floor(y/res) - n/2 + iy).
   static GridGeometry centred_on(double x, double y, int n, double resolution_m) {
     GridGeometry g;

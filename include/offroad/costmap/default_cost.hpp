@@ -66,7 +66,7 @@ class DefaultCost {
 
   float operator()(const CostCell& cell) const {
     // Written as masks and selects, not early returns, so that CostMap's per-cell loop vectorizes
-    // (design.md §3: a float ?: does not). Same result as the cascade in the class comment.
+    // (a float ?: does not, see docs/conventions.md, "Hot loops"). Same result as the cascade in the class comment.
     const float step = cell.step_height_m;
     const bool lethal = step > p_.lethal_step_height_m;
     const bool obstacle = cell.obstacle | (step > p_.obstacle_step_height_m);

@@ -8,17 +8,17 @@
 /// ground, so its central slope is half the rise over one cell: a dome 0.57 m tall whose edge
 /// climbs 0.3 m within 0.2 m shows 0.75 m/m there, under a lethal slope of 1. The cells whose
 /// central slope does exceed it lie a cell inside the outline, so an inflation by exactly the
-/// vehicle's radius lets the body reach the rim (offroad_soak's 1 mm contacts with a 0.57 m rock
-/// the map held lethal at its centre). The one-sided rise across one cell sees the foot itself.
+/// vehicle's radius lets the body reach the rim (docs/robustness.md tells the soak run that showed
+/// it). The one-sided rise across one cell sees the foot itself.
 
 #include <cstddef>
 #include <cstdint>
 #include <limits>
 
 #include "offroad/core/assert.hpp"
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 

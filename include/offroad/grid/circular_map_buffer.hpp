@@ -64,7 +64,7 @@ struct CircularMapBufferParams {
   }
 };
 
-/// The fused, vehicle-centred layers (design.md §4 layout, element (iy, ix)).
+/// The fused, vehicle-centred layers (docs/conventions.md layout, element (iy, ix)).
 struct FusedLayers {
   GridArray<float> max_height_m;  ///< NaN where no scan in the window observed the cell
   GridArray<float> min_height_m;  ///< NaN where unobserved
@@ -251,77 +251,10 @@ class CircularMapBuffer {
     const std::int64_t t = replace ? newest_ : newest_ + 1;
     if (!replace && t - base_ >= params_.rebase_interval_scans + params_.scans) rebase(t - params_.scans);
     Slot& slot = ring_[static_cast<std::size_t>(t % params_.scans)];
-    std::uint16_t* counts = counts_.data();
-    CellSums* sums = sums_.data();
-
-    if (slot.scan >= 0) {
-      const auto j = static_cast<std::int32_t>(slot.scan - base_);
-      const double jd = j;
-      const Record* records = slot.records.get();
-      const std::size_t count = slot.count;
-      for (std::size_t k = 0; k < count; ++k) {
-        const Record& r = records[k];
-        if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums);
-        const auto i = static_cast<std::size_t>(r.cell);
-        CellSums& c = sums[i];
-        if (c.stamp >= slot.entered) continue;  // cleared by an ROI move after this scan entered
-        if (--counts[i] == 0) {
-          const std::int64_t stamp = c.stamp;
-          c = CellSums{};  // exact zero: no drift survives an empty cell
-          c.stamp = stamp;
-        } else {
-          c.index_sum -= j;
-          c.obstacles -= r.obstacle;
-          c.obstacle_index_sum -= r.obstacle * j;
-          c.max_sum -= r.max_height_m;
-          c.max_index_sum -= jd * r.max_height_m;
-          c.min_sum -= r.min_height_m;
-          c.min_index_sum -= jd * r.min_height_m;
-        }
-        ++stats.cells_expired;
-      }
-    }
-
+    if (slot.scan >= 0) stats.cells_expired = expire(slot);
     slot.scan = t;
     slot.entered = ++entered_;
-    const auto j = static_cast<std::int32_t>(t - base_);
-    const double jd = j;
-    const RoiWindow& window = roi();
-    const bool same_roi = scan.roi() == window;
-    const CellList observed = scan.observed_cells();
-    Record* out = slot.records.get();
-    std::size_t added = 0;
-    for (std::size_t k = 0; k < observed.count; ++k) {
-      const std::int32_t cell = observed.data[k];
-      if (k + kPrefetchAhead < observed.count) {
-        const std::int32_t ahead = observed.data[k + kPrefetchAhead];
-        prefetch_cell(ahead, counts, sums);
-        prefetch_read(&scan.at_storage(ahead));
-      }
-      if (!same_roi && !window.contains(scan.global_x_of(cell), scan.global_y_of(cell))) {
-        ++stats.cells_outside_roi;
-        continue;
-      }
-      const ScanCell& h = scan.at_storage(cell);
-      const std::int32_t obstacle = h.obstacle > 0.0f ? 1 : 0;
-      Record& r = out[added++];
-      r.cell = cell;
-      r.max_height_m = h.max_height_m;
-      r.min_height_m = h.min_height_m;
-      r.obstacle = obstacle;
-      const auto i = static_cast<std::size_t>(cell);
-      CellSums& c = sums[i];
-      ++counts[i];
-      c.index_sum += j;
-      c.obstacles += obstacle;
-      c.obstacle_index_sum += obstacle * j;
-      c.max_sum += h.max_height_m;
-      c.max_index_sum += jd * h.max_height_m;
-      c.min_sum += h.min_height_m;
-      c.min_index_sum += jd * h.min_height_m;
-    }
-    slot.count = added;
-    stats.cells_added = added;
+    add(scan, slot, stats);
     newest_ = t;
     return stats;
   }
@@ -515,6 +448,85 @@ class CircularMapBuffer {
   std::int64_t newest_ = -1;
   std::int64_t base_ = 0;
   std::int64_t entered_ = -1;  // pushes and replacements since construction (never reset)
+
+  /// Subtracts the slot's scan from the running sums of every cell it still contributes to (a cell
+  /// cleared by an ROI move after the scan entered no longer holds it); returns the cells visited.
+  std::size_t expire(const Slot& slot) {
+    std::uint16_t* counts = counts_.data();
+    CellSums* sums = sums_.data();
+    const auto j = static_cast<std::int32_t>(slot.scan - base_);
+    const double jd = j;
+    const Record* records = slot.records.get();
+    const std::size_t count = slot.count;
+    std::size_t expired = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      const Record& r = records[k];
+      if (k + kPrefetchAhead < count) prefetch_cell(records[k + kPrefetchAhead].cell, counts, sums);
+      const auto i = static_cast<std::size_t>(r.cell);
+      CellSums& c = sums[i];
+      if (c.stamp >= slot.entered) continue;  // cleared by an ROI move after this scan entered
+      if (--counts[i] == 0) {
+        const std::int64_t stamp = c.stamp;
+        c = CellSums{};  // exact zero: no drift survives an empty cell
+        c.stamp = stamp;
+      } else {
+        c.index_sum -= j;
+        c.obstacles -= r.obstacle;
+        c.obstacle_index_sum -= r.obstacle * j;
+        c.max_sum -= r.max_height_m;
+        c.max_index_sum -= jd * r.max_height_m;
+        c.min_sum -= r.min_height_m;
+        c.min_index_sum -= jd * r.min_height_m;
+      }
+      ++expired;
+    }
+    return expired;
+  }
+
+  /// Adds the scan's observed cells inside the ROI to the running sums and records them in the
+  /// slot, so that expire() can subtract exactly what was added.
+  void add(const ScanLayers& scan, Slot& slot, PushStats& stats) {
+    std::uint16_t* counts = counts_.data();
+    CellSums* sums = sums_.data();
+    const auto j = static_cast<std::int32_t>(slot.scan - base_);
+    const double jd = j;
+    const RoiWindow& window = roi();
+    const bool same_roi = scan.roi() == window;
+    const CellList observed = scan.observed_cells();
+    Record* out = slot.records.get();
+    std::size_t added = 0;
+    for (std::size_t k = 0; k < observed.count; ++k) {
+      const std::int32_t cell = observed.data[k];
+      if (k + kPrefetchAhead < observed.count) {
+        const std::int32_t ahead = observed.data[k + kPrefetchAhead];
+        prefetch_cell(ahead, counts, sums);
+        prefetch_read(&scan.at_storage(ahead));
+      }
+      if (!same_roi && !window.contains(scan.global_x_of(cell), scan.global_y_of(cell))) {
+        ++stats.cells_outside_roi;
+        continue;
+      }
+      const ScanCell& h = scan.at_storage(cell);
+      const std::int32_t obstacle = h.obstacle > 0.0f ? 1 : 0;
+      Record& r = out[added++];
+      r.cell = cell;
+      r.max_height_m = h.max_height_m;
+      r.min_height_m = h.min_height_m;
+      r.obstacle = obstacle;
+      const auto i = static_cast<std::size_t>(cell);
+      CellSums& c = sums[i];
+      ++counts[i];
+      c.index_sum += j;
+      c.obstacles += obstacle;
+      c.obstacle_index_sum += obstacle * j;
+      c.max_sum += h.max_height_m;
+      c.max_index_sum += jd * h.max_height_m;
+      c.min_sum += h.min_height_m;
+      c.min_index_sum += jd * h.min_height_m;
+    }
+    slot.count = added;
+    stats.cells_added = added;
+  }
 };
 
 }  // namespace offroad

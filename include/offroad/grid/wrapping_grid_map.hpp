@@ -59,7 +59,7 @@ class WrappingGridMap {
   std::int64_t cell_of(double coordinate) const { return index_.cell_of(coordinate); }
   bool in_roi(std::int64_t gx, std::int64_t gy) const { return roi_.contains(gx, gy); }
 
-  /// Moves the ROI so that it is centred on world point (x, y) (design.md §4 placement) and
+  /// Moves the ROI so that it is centred on world point (x, y) (the placement of docs/conventions.md) and
   /// clears the cells that leave it. Returns the number of cells cleared, or nullopt (and changes
   /// nothing) when (x, y) is not finite or absurdly far.
   std::optional<std::size_t> move_roi_to(double x, double y) {

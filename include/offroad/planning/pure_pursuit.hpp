@@ -128,62 +128,91 @@ class PurePursuit {
     if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw)) return std::nullopt;
     const Eigen::Vector2d p(pose.x, pose.y);
     const std::size_t n = path.size();
-    auto finite = [&](std::size_t i) { return std::isfinite(path[i].x()) && std::isfinite(path[i].y()); };
-    auto next_finite = [&](std::size_t i) {
-      while (i < n && !finite(i)) ++i;
-      return i;
-    };
-
-    // Closest point over every non-degenerate segment (first one wins ties: the path's start).
-    const std::size_t first = next_finite(0);
-    if (first == n) return std::nullopt;
-    double best_d2 = std::numeric_limits<double>::infinity();
-    std::size_t best_i = n;  // segment start index; n means "no segment yet"
-    std::size_t best_j = n;
-    Eigen::Vector2d best_q = path[first];
-    std::size_t last_i = n;
-    std::size_t last_j = n;
-    for (std::size_t i = first, j = next_finite(first + 1); j < n; i = j, j = next_finite(j + 1)) {
-      const Eigen::Vector2d seg = path[j] - path[i];
-      const double len2 = seg.squaredNorm();
-      if (!(len2 > 0.0)) continue;
-      last_i = i;
-      last_j = j;
-      const double t = std::clamp((p - path[i]).dot(seg) / len2, 0.0, 1.0);
-      const Eigen::Vector2d q = path[i] + t * seg;
-      const double d2 = (q - p).squaredNorm();
-      if (d2 < best_d2) {
-        best_d2 = d2;
-        best_i = i;
-        best_j = j;
-        best_q = q;
-      }
-    }
+    const ClosestSegment closest = closest_segment(p, path);
+    if (closest.first == n) return std::nullopt;
 
     PathTarget out;
-    if (best_i == n) {  // one distinct point: steer straight at it
-      out.point = path[first];
+    if (closest.start == n) {  // one distinct point: steer straight at it
+      out.point = path[closest.first];
       const Eigen::Vector2d d = out.point - p;
       out.heading_rad = d.squaredNorm() > 0.0 ? std::atan2(d.y(), d.x()) : pose.yaw;
-      out.segment = first;
+      out.segment = closest.first;
       out.at_path_end = true;
       return out;
     }
-    auto heading_of = [&](std::size_t i, std::size_t j) {
-      const Eigen::Vector2d d = path[j] - path[i];
-      return std::atan2(d.y(), d.x());
-    };
-
     const double l2 = lookahead_m * lookahead_m;
-    if (best_d2 >= l2) {  // the vehicle is farther than the lookahead from the path: rejoin it
-      out.point = best_q;
-      out.heading_rad = heading_of(best_i, best_j);
-      out.segment = best_i;
+    if (closest.distance2 >= l2) {  // the vehicle is farther than the lookahead from the path: rejoin it
+      out.point = closest.point;
+      out.heading_rad = heading_of(path, closest.start, closest.end);
+      out.segment = closest.start;
       return out;
     }
-    // Walk forward from the closest point to the first exit from the lookahead circle.
-    Eigen::Vector2d q = best_q;
-    for (std::size_t i = best_i, j = best_j; j < n; i = j, j = next_finite(j + 1)) {
+    return lookahead_exit(p, path, closest, l2);
+  }
+
+ private:
+  /// The point of the path closest to the vehicle, on the segment [start, end] between two finite
+  /// points (first one wins ties: the path's start); start == path.size() when no segment has a
+  /// length. `first` is the first finite point, `last_start`/`last_end` the last segment.
+  struct ClosestSegment {
+    std::size_t first = 0;
+    std::size_t start = 0;
+    std::size_t end = 0;
+    std::size_t last_start = 0;
+    std::size_t last_end = 0;
+    Eigen::Vector2d point = Eigen::Vector2d::Zero();
+    double distance2 = 0.0;
+  };
+
+  static bool finite_at(PathView path, std::size_t i) {
+    return std::isfinite(path[i].x()) && std::isfinite(path[i].y());
+  }
+
+  /// The first index >= i of a finite point (path.size() when none): non-finite points are skipped.
+  static std::size_t next_finite(PathView path, std::size_t i) {
+    while (i < path.size() && !finite_at(path, i)) ++i;
+    return i;
+  }
+
+  static double heading_of(PathView path, std::size_t i, std::size_t j) {
+    const Eigen::Vector2d d = path[j] - path[i];
+    return std::atan2(d.y(), d.x());
+  }
+
+  static ClosestSegment closest_segment(const Eigen::Vector2d& p, PathView path) {
+    const std::size_t n = path.size();
+    ClosestSegment c;
+    c.first = next_finite(path, 0);
+    c.start = c.end = c.last_start = c.last_end = n;
+    if (c.first == n) return c;
+    c.distance2 = std::numeric_limits<double>::infinity();
+    c.point = path[c.first];
+    for (std::size_t i = c.first, j = next_finite(path, c.first + 1); j < n; i = j, j = next_finite(path, j + 1)) {
+      const Eigen::Vector2d seg = path[j] - path[i];
+      const double len2 = seg.squaredNorm();
+      if (!(len2 > 0.0)) continue;
+      c.last_start = i;
+      c.last_end = j;
+      const double t = std::clamp((p - path[i]).dot(seg) / len2, 0.0, 1.0);
+      const Eigen::Vector2d q = path[i] + t * seg;
+      const double d2 = (q - p).squaredNorm();
+      if (d2 < c.distance2) {
+        c.distance2 = d2;
+        c.start = i;
+        c.end = j;
+        c.point = q;
+      }
+    }
+    return c;
+  }
+
+  /// Walks forward from the closest point to the first exit from the lookahead circle (radius²
+  /// `l2`, the closest point inside it); the path's last point when the path ends inside.
+  static PathTarget lookahead_exit(const Eigen::Vector2d& p, PathView path, const ClosestSegment& closest, double l2) {
+    const std::size_t n = path.size();
+    PathTarget out;
+    Eigen::Vector2d q = closest.point;
+    for (std::size_t i = closest.start, j = closest.end; j < n; i = j, j = next_finite(path, j + 1)) {
       const Eigen::Vector2d b = path[j];
       if ((b - p).squaredNorm() >= l2) {
         const Eigen::Vector2d d = b - q;
@@ -194,20 +223,19 @@ class PurePursuit {
         const double disc = std::max(0.0, half_b * half_b - a * c);
         const double s = std::clamp((-half_b + std::sqrt(disc)) / a, 0.0, 1.0);
         out.point = q + s * d;
-        out.heading_rad = heading_of(i, j);
+        out.heading_rad = heading_of(path, i, j);
         out.segment = i;
         return out;
       }
       q = b;
     }
-    out.point = path[last_j];
-    out.heading_rad = heading_of(last_i, last_j);
-    out.segment = last_i;
+    out.point = path[closest.last_end];
+    out.heading_rad = heading_of(path, closest.last_start, closest.last_end);
+    out.segment = closest.last_start;
     out.at_path_end = true;
     return out;
   }
 
- private:
   PurePursuitParams params_;
 };
 
