@@ -305,8 +305,8 @@ class EKF {
     // Huge but finite inputs can overflow the gain products: such an update is not committed.
     if (!x_next.allFinite() || !P_next.allFinite()) return count(result, MeasurementStatus::kRejectedNumerical);
     // The Joseph form is PSD in exact arithmetic only. When S is nearly singular (R = 0 for a
-    // state already known to the variance floor: found by fuzz_planar_fusion, a second GPS fix
-    // with R = 0) the gain is huge and the rounding of its products can leave P indefinite far
+    // state already known to the variance floor, e.g. a second GPS fix with R = 0; robustness.md)
+    // the gain is huge and the rounding of its products can leave P indefinite far
     // beyond the rounding of P itself. Such an update is not committed either.
     if (!positive_semi_definite(P_next, P_.cwiseAbs().maxCoeff())) {
       return count(result, MeasurementStatus::kRejectedNumerical);

@@ -76,8 +76,8 @@ struct FusedLayers {
   GridGeometry geometry{};
   /// Bookkeeping of CircularMapBuffer::fuse_centred: in row iy, only columns
   /// [written_begin[iy], written_end[iy]) may hold values other than the defaults, so the next
-  /// fuse restores the defaults there and nowhere else (the observed disc is about a quarter of a
-  /// 512² ROI; filling all four layers was 40 % of the fuse). Write into the layers yourself and
+  /// fuse restores the defaults there and nowhere else (the observed disc is about a quarter of
+  /// the ROI, so refilling every cell would dominate the fuse). Write into the layers yourself and
   /// call forget_written() before the next fuse.
   std::vector<int> written_begin;
   std::vector<int> written_end;
