@@ -31,13 +31,13 @@
 #include <vector>
 
 #include "common/png_writer.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/io/kitti_reader.hpp"
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/io/pcd_reader.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 
 namespace {
 
@@ -174,23 +174,16 @@ void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir)
   fs::remove_all(staging, ec);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options options = parse_options(argc, argv);
-
-  offroad::WrappingGridParams grid;
-  grid.size_cells = options.size;
-  grid.resolution_m = options.resolution_m;
-  offroad::ScanRasterizerParams raster;
-  raster.roi_radius_m = options.roi_radius_m;
-  raster.obstacle_threshold_m = options.obstacle_threshold_m;
-  // The rest of the mapping half: the scan alone (n = 1) through TerrainMapper. The cost function's
-  // obstacle step follows --obstacle-threshold so that the cost agrees with the obstacle layer.
+/// The mapping half for one scan: the scan alone (n = 1) through TerrainMapper. The cost
+/// function's obstacle step follows --obstacle-threshold so that the cost agrees with the obstacle
+/// layer. Exits with a usage error naming the parameter when a value is out of range.
+offroad::TerrainMapperParams mapper_params_from(const Options& options) {
   offroad::TerrainMapperParams mapper_params;
-  mapper_params.grid = grid;
+  mapper_params.grid.size_cells = options.size;
+  mapper_params.grid.resolution_m = options.resolution_m;
   mapper_params.scans = 1;
-  mapper_params.rasterizer = raster;
+  mapper_params.rasterizer.roi_radius_m = options.roi_radius_m;
+  mapper_params.rasterizer.obstacle_threshold_m = options.obstacle_threshold_m;
   mapper_params.cost_map.inflation.robot_radius_m = options.robot_radius_m;
   if (options.obstacle_threshold_m > 0.0f) {
     mapper_params.cost.obstacle_step_height_m = options.obstacle_threshold_m;
@@ -198,21 +191,17 @@ int main(int argc, char** argv) {
         std::max(mapper_params.cost.lethal_step_height_m, options.obstacle_threshold_m);
   }
   try {
-    grid.validate();
-    raster.validate();
+    mapper_params.grid.validate();
+    mapper_params.rasterizer.validate();
     mapper_params.validate();
   } catch (const offroad::InvalidParameter& e) {
     usage_error(e.what());
   }
+  return mapper_params;
+}
 
-  offroad::PointCloudRead scan;
-  try {
-    scan = options.kitti.empty() ? offroad::read_pcd(options.pcd) : offroad::read_kitti_scan(options.kitti);
-  } catch (const offroad::Error& e) {
-    fail(e.what());
-  }
-
-  const auto& p = options.pose;
+/// --pose x y z roll pitch yaw as the sensor's pose in the map frame, R = Rz(yaw) Ry(pitch) Rx(roll).
+Eigen::Isometry3f sensor_to_world_from(const std::array<double, 6>& p) {
   Eigen::Isometry3f sensor_to_world = Eigen::Isometry3f::Identity();
   sensor_to_world.linear() =
       (Eigen::AngleAxisd(p[5], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(p[4], Eigen::Vector3d::UnitY()) *
@@ -220,44 +209,37 @@ int main(int argc, char** argv) {
           .toRotationMatrix()
           .cast<float>();
   sensor_to_world.translation() = Eigen::Vector3d(p[0], p[1], p[2]).cast<float>();
+  return sensor_to_world;
+}
 
-  offroad::ScanLayers layers(grid);
-  offroad::ScanRasterizer rasterizer(raster);
-  const auto start = std::chrono::steady_clock::now();
-  const offroad::ScanStats stats = rasterizer.rasterize(scan.cloud.points(), sensor_to_world, layers);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-
-  offroad::TerrainMapper<> mapper(mapper_params);
-  const auto mapper_start = std::chrono::steady_clock::now();
-  const offroad::TerrainMapperStats& mapped = mapper.update(scan.cloud.points(), sensor_to_world);
-  const double mapper_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - mapper_start).count();
-
-  std::vector<Layer> out(8);
-  out[0].name = "max_height";
-  out[1].name = "min_height";
-  out[2].name = "certainty";
-  out[3].name = "obstacle";
-  layers.extract(offroad::ScanLayer::kMaxHeight, out[0].values);
-  layers.extract(offroad::ScanLayer::kMinHeight, out[1].values);
-  layers.extract(offroad::ScanLayer::kCertainty, out[2].values);
-  layers.extract(offroad::ScanLayer::kObstacle, out[3].values);
-  // Heights share one colour range so the two previews compare directly.
+/// The four per-scan layers of the paper's Algorithm 1. Heights share one colour range so the two
+/// previews compare directly; certainty and obstacle are grey from 0 to 1.
+void add_scan_layers(const offroad::ScanLayers& layers, std::vector<Layer>& out) {
+  const char* names[] = {"max_height", "min_height", "certainty", "obstacle"};
+  const offroad::ScanLayer which[] = {offroad::ScanLayer::kMaxHeight, offroad::ScanLayer::kMinHeight,
+                                      offroad::ScanLayer::kCertainty, offroad::ScanLayer::kObstacle};
+  for (std::size_t k = 0; k < 4; ++k) {
+    out[k].name = names[k];
+    layers.extract(which[k], out[k].values);
+  }
   const auto range_max = offroad::examples::finite_range(out[0].values);
   const auto range_min = offroad::examples::finite_range(out[1].values);
-  for (int k = 0; k < 2; ++k) {
-    out[static_cast<std::size_t>(k)].render.min_value = std::min(range_max.first, range_min.first);
-    out[static_cast<std::size_t>(k)].render.max_value = std::max(range_max.second, range_min.second);
+  for (std::size_t k = 0; k < 2; ++k) {
+    out[k].render.min_value = std::min(range_max.first, range_min.first);
+    out[k].render.max_value = std::max(range_max.second, range_min.second);
   }
-  for (int k = 2; k < 4; ++k) {
-    out[static_cast<std::size_t>(k)].render.colormap = offroad::examples::Colormap::kGray;
-    out[static_cast<std::size_t>(k)].render.min_value = 0.0f;
-    out[static_cast<std::size_t>(k)].render.max_value = 1.0f;
+  for (std::size_t k = 2; k < 4; ++k) {
+    out[k].render.colormap = offroad::examples::Colormap::kGray;
+    out[k].render.min_value = 0.0f;
+    out[k].render.max_value = 1.0f;
   }
+}
 
-  // The composed layers; obstacles (the mask the cost function saw) are marked in every preview.
-  const GridArray<float> obstacle_mask = mapper.obstacle_mask().cast<float>();
-  const GridArray<float> lethal_mask = (mapper.cost() == offroad::kLethalCost).cast<float>();
+/// The composed layers; obstacles (the mask the cost function saw) are marked in every preview and
+/// lethal cells in red over the cost. The masks must outlive `out` (the overlays point at them).
+void add_composed_layers(const offroad::TerrainMapper<>& mapper, const offroad::TerrainMapperParams& mapper_params,
+                         const GridArray<float>& obstacle_mask, const GridArray<float>& lethal_mask,
+                         std::vector<Layer>& out) {
   out[4].name = "height_filled";
   out[5].name = "certainty_filled";
   out[6].name = "gradient";
@@ -276,9 +258,41 @@ int main(int argc, char** argv) {
   out[7].display = out[7].values.min(mapper_params.cost.obstacle_cost).log1p();
   out[7].render.min_value = 0.0f;
   out[7].render.max_value = top;
-  for (int k = 4; k < 8; ++k)
-    out[static_cast<std::size_t>(k)].overlays.push_back({&obstacle_mask, offroad::examples::kObstacleMagenta});
+  for (std::size_t k = 4; k < 8; ++k) out[k].overlays.push_back({&obstacle_mask, offroad::examples::kObstacleMagenta});
   out[7].overlays.push_back({&lethal_mask, offroad::examples::kRed});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parse_options(argc, argv);
+  const offroad::TerrainMapperParams mapper_params = mapper_params_from(options);
+
+  offroad::PointCloudRead scan;
+  try {
+    scan = options.kitti.empty() ? offroad::read_pcd(options.pcd) : offroad::read_kitti_scan(options.kitti);
+  } catch (const offroad::Error& e) {
+    fail(e.what());
+  }
+  const Eigen::Isometry3f sensor_to_world = sensor_to_world_from(options.pose);
+
+  offroad::ScanLayers layers(mapper_params.grid);
+  offroad::ScanRasterizer rasterizer(mapper_params.rasterizer);
+  const auto start = std::chrono::steady_clock::now();
+  const offroad::ScanStats stats = rasterizer.rasterize(scan.cloud.points(), sensor_to_world, layers);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+  offroad::TerrainMapper<> mapper(mapper_params);
+  const auto mapper_start = std::chrono::steady_clock::now();
+  const offroad::TerrainMapperStats& mapped = mapper.update(scan.cloud.points(), sensor_to_world);
+  const double mapper_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - mapper_start).count();
+
+  std::vector<Layer> out(8);
+  add_scan_layers(layers, out);
+  const GridArray<float> obstacle_mask = mapper.obstacle_mask().cast<float>();
+  const GridArray<float> lethal_mask = (mapper.cost() == offroad::kLethalCost).cast<float>();
+  add_composed_layers(mapper, mapper_params, obstacle_mask, lethal_mask, out);
   write_outputs(out, options.out);
 
   long supported = 0;
