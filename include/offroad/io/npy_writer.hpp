@@ -5,7 +5,7 @@
 /// A file is the 6-byte magic "\x93NUMPY", version bytes 1 0, a little-endian uint16 header
 /// length, and an ASCII dict `{'descr': '<f4', 'fortran_order': False, 'shape': (rows, cols), }`
 /// padded with spaces and ended by '\n' so that the data starts at a multiple of 64 bytes, then
-/// rows * cols little-endian float32 in C (row-major) order: element [iy, ix] (design.md §4).
+/// rows * cols little-endian float32 in C (row-major) order: element [iy, ix] (docs/conventions.md).
 
 #include <Eigen/Core>
 #include <algorithm>

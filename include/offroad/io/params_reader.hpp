@@ -72,52 +72,11 @@ class ParamsFile {
       line = trim(line);
       if (line.empty()) continue;
       if (line.front() == '[') {
-        const std::size_t close = line.find(']');
-        if (close == std::string_view::npos) throw ParseError(f.file_, n, "section header without ']'");
-        const std::string_view name = trim(line.substr(1, close - 1));
-        if (name.empty()) throw ParseError(f.file_, n, "empty section name");
-        if (!is_name(name, false)) {
-          throw ParseError(f.file_, n, "section name " + detail::quoted(name) + " is not made of [a-z0-9_]");
-        }
-        if (!trim(line.substr(close + 1)).empty()) {
-          throw ParseError(f.file_, n,
-                           "trailing characters " + detail::quoted(trim(line.substr(close + 1))) + " after [" +
-                               std::string(name) + "]");
-        }
-        for (const ParamsSection& s : f.sections_) {
-          if (s.name == name) {
-            throw ParseError(
-                f.file_, n,
-                "section [" + std::string(name) + "] given twice (first on line " + std::to_string(s.line) + ")");
-          }
-        }
-        current = f.sections_.size();
-        f.sections_.push_back({std::string(name), n});
-        continue;
+        f.add_section(line, n);
+        current = f.sections_.size() - 1;
+      } else {
+        f.add_entry(line, n, current);
       }
-      const std::size_t eq = line.find('=');
-      if (eq == std::string_view::npos) {
-        throw ParseError(f.file_, n, "expected 'key = value' or '[section]', got " + detail::quoted(line));
-      }
-      const std::string_view key = trim(line.substr(0, eq));
-      const std::string_view value = trim(line.substr(eq + 1));
-      if (key.empty()) throw ParseError(f.file_, n, "missing key before '='");
-      if (!is_name(key, true)) {
-        throw ParseError(f.file_, n, "key " + detail::quoted(key) + " is not made of [A-Za-z0-9_.]");
-      }
-      if (value.empty()) throw ParseError(f.file_, n, "missing value after '" + std::string(key) + " ='");
-      if (current == kNoSection) {
-        throw ParseError(f.file_, n, "key '" + std::string(key) + "' before the first [section]");
-      }
-      const std::string& section = f.sections_[current].name;
-      for (const ParamsEntry& e : f.entries_) {
-        if (e.section == section && e.key == key) {
-          throw ParseError(f.file_, n,
-                           "duplicate key '" + std::string(key) + "' in [" + section + "] (first on line " +
-                               std::to_string(e.line) + ")");
-        }
-      }
-      f.entries_.push_back({section, std::string(key), std::string(value), n});
     }
     return f;
   }
@@ -196,6 +155,57 @@ class ParamsFile {
   }
 
  private:
+  /// A `[name]` line (comment removed, trimmed); a name given twice names both lines.
+  void add_section(std::string_view line, long n) {
+    const std::size_t close = line.find(']');
+    if (close == std::string_view::npos) throw ParseError(file_, n, "section header without ']'");
+    const std::string_view name = trim(line.substr(1, close - 1));
+    if (name.empty()) throw ParseError(file_, n, "empty section name");
+    if (!is_name(name, false)) {
+      throw ParseError(file_, n, "section name " + detail::quoted(name) + " is not made of [a-z0-9_]");
+    }
+    if (!trim(line.substr(close + 1)).empty()) {
+      throw ParseError(
+          file_, n,
+          "trailing characters " + detail::quoted(trim(line.substr(close + 1))) + " after [" + std::string(name) + "]");
+    }
+    for (const ParamsSection& s : sections_) {
+      if (s.name == name) {
+        throw ParseError(
+            file_, n, "section [" + std::string(name) + "] given twice (first on line " + std::to_string(s.line) + ")");
+      }
+    }
+    sections_.push_back({std::string(name), n});
+  }
+
+  /// A `key = value` line (comment removed, trimmed) of section `current` (kNoSection before the
+  /// first header); a key given twice in one section names both lines.
+  void add_entry(std::string_view line, long n, std::size_t current) {
+    const std::size_t eq = line.find('=');
+    if (eq == std::string_view::npos) {
+      throw ParseError(file_, n, "expected 'key = value' or '[section]', got " + detail::quoted(line));
+    }
+    const std::string_view key = trim(line.substr(0, eq));
+    const std::string_view value = trim(line.substr(eq + 1));
+    if (key.empty()) throw ParseError(file_, n, "missing key before '='");
+    if (!is_name(key, true)) {
+      throw ParseError(file_, n, "key " + detail::quoted(key) + " is not made of [A-Za-z0-9_.]");
+    }
+    if (value.empty()) throw ParseError(file_, n, "missing value after '" + std::string(key) + " ='");
+    if (current == kNoSection) {
+      throw ParseError(file_, n, "key '" + std::string(key) + "' before the first [section]");
+    }
+    const std::string& section = sections_[current].name;
+    for (const ParamsEntry& e : entries_) {
+      if (e.section == section && e.key == key) {
+        throw ParseError(file_, n,
+                         "duplicate key '" + std::string(key) + "' in [" + section + "] (first on line " +
+                             std::to_string(e.line) + ")");
+      }
+    }
+    entries_.push_back({section, std::string(key), std::string(value), n});
+  }
+
   static std::string_view trim(std::string_view s) {
     while (!s.empty() && detail::is_space(s.front())) s.remove_prefix(1);
     while (!s.empty() && detail::is_space(s.back())) s.remove_suffix(1);

@@ -11,15 +11,16 @@
 #include <string>
 #include <string_view>
 
-#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline_params_file.hpp"
 
 namespace offroad {
 
-/// Adds the `[mapper]` section (TerrainMapperParams `m`, Warthog cost extras in `w`) to `b`.
+/// Adds the `[mapper]` section (`w.mapper` and the Warthog cost extras `lethal_slope`,
+/// `lethal_obstacles`) to `b`.
 inline void bind_warthog_mapper_params(ParamsBinding& b, WarthogVlp32cPipelineParams& w) {
   constexpr ParamsNumber kInf = ParamsNumber::kInfAllowed;
   TerrainMapperParams& m = w.mapper;
