@@ -14,6 +14,7 @@
 
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/obstacle.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -24,7 +25,7 @@ namespace {
 enum class Variant { kCones, kUnreachable, kUnreachableUnbounded };
 
 void BM_PipelineCycle(benchmark::State& state, Variant variant) {
-  offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", {});
+  offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", offroad::warthog_scenario_params());
   if (variant != Variant::kCones) {
     std::vector<offroad::sim::Obstacle> wall;
     for (double y = -40.0; y <= 40.0; y += 0.5) {
@@ -35,10 +36,12 @@ void BM_PipelineCycle(benchmark::State& state, Variant variant) {
     scenario.world.add_obstacles(wall);
   }
   // Ten scans from the start pose (different range noise), prepared outside the timing.
-  const offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start);
-  offroad::sim::LidarSimulator lidar;
+  const offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start,
+                                               offroad::warthog_vehicle_simulator_params());
+  offroad::sim::LidarSimulator lidar(offroad::vlp32c_lidar_simulator_params());
   std::vector<std::vector<Eigen::Vector3f>> scans(10);
-  for (auto& s : scans) lidar.scan(scenario.world, vehicle.world_from_sensor(), s);
+  const Eigen::Isometry3d sensor = vehicle.world_from_sensor(offroad::hardware::kWarthogLidarMount);
+  for (auto& s : scans) lidar.scan(scenario.world, sensor, s);
 
   offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(3.0);
   if (variant == Variant::kUnreachableUnbounded) params.pipeline.astar.max_expansions = 0;
@@ -65,12 +68,13 @@ void BM_PipelineCycle(benchmark::State& state, Variant variant) {
     planned += cmd.planned ? 1 : 0;
     benchmark::DoNotOptimize(cmd.speed_mps);
   }
-  state.counters["astar_expansions"] = static_cast<double>(pipeline.path().expansions);
-  state.counters["budget_hit"] = pipeline.path().status == offroad::AStarStatus::kBudgetExhausted ? 1.0 : 0.0;
-  state.counters["map_ms"] = pipeline.times().map_ms;
-  state.counters["plan_ms"] = pipeline.times().plan_ms;
-  state.counters["sample_ms"] = pipeline.times().sample_ms;
-  state.counters["control_ms"] = pipeline.times().control_ms;
+  state.counters["astar_expansions"] = static_cast<double>(pipeline.telemetry().last_search.expansions);
+  state.counters["budget_hit"] =
+      pipeline.telemetry().last_search.status == offroad::AStarStatus::kBudgetExhausted ? 1.0 : 0.0;
+  state.counters["map_ms"] = pipeline.telemetry().times.map_ms;
+  state.counters["plan_ms"] = pipeline.telemetry().times.plan_ms;
+  state.counters["sample_ms"] = pipeline.telemetry().times.sample_ms;
+  state.counters["control_ms"] = pipeline.telemetry().times.control_ms;
   state.counters["planned_fraction"] = static_cast<double>(planned) / static_cast<double>(state.iterations());
 }
 

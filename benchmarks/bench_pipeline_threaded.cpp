@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -30,11 +31,13 @@ namespace {
 template <typename PipelineT>
 void BM_ControlStep(benchmark::State& state) {
   using Clock = std::chrono::steady_clock;
-  const offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", {});
-  const offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start);
-  offroad::sim::LidarSimulator lidar;
+  const offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", offroad::warthog_scenario_params());
+  const offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start,
+                                               offroad::warthog_vehicle_simulator_params());
+  offroad::sim::LidarSimulator lidar(offroad::vlp32c_lidar_simulator_params());
   std::vector<std::vector<Eigen::Vector3f>> scans(10);
-  for (auto& s : scans) lidar.scan(scenario.world, vehicle.world_from_sensor(), s);
+  const Eigen::Isometry3d sensor = vehicle.world_from_sensor(offroad::hardware::kWarthogLidarMount);
+  for (auto& s : scans) lidar.scan(scenario.world, sensor, s);
 
   PipelineT pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
   offroad::PlanarModel::State x0;
@@ -78,8 +81,8 @@ void BM_ControlStep(benchmark::State& state) {
   }
   state.counters["step_max_ms"] = max_ms;
   state.counters["add_scan_ms"] = scans_offered > 0 ? handoff_ms / static_cast<double>(scans_offered) : 0.0;
-  state.counters["map_ms"] = pipeline.times().map_ms;
-  state.counters["plan_ms"] = pipeline.times().plan_ms;
+  state.counters["map_ms"] = pipeline.telemetry().times.map_ms;
+  state.counters["plan_ms"] = pipeline.telemetry().times.plan_ms;
   if constexpr (kThreaded) {
     const auto& st = pipeline.stats();
     state.counters["scans_dropped_fraction"] =

@@ -16,7 +16,7 @@
 
 #include "common/closed_loop.hpp"
 #include "offroad/costmap/slope_limited_cost.hpp"
-#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/core/sensor_mount.hpp"
 #include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/compose/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -29,6 +29,7 @@ struct SmallRobot {
   double track_width_m = 0.37;
   double wheelbase_m = 0.26;
   double max_speed_mps = 2.0;
+  double max_yaw_rate_radps = 4.0;  // the motor controller's limit; the planner asks for at most 1.5
   double drive_speed_mps = 1.5;
   double planning_max_yaw_rate_radps = 1.5;  // 1 m turning radius at 1.5 m/s
 };
@@ -37,8 +38,6 @@ constexpr SmallRobot kRobot{};
 // ---- 2. The lidar, as data: 64 beams evenly spread over 33.2 deg, 1024 columns per revolution.
 offroad::sim::LidarSimulatorParams os1_64_like() {
   offroad::sim::LidarSimulatorParams p;
-  p.elevation_rad.clear();
-  p.azimuth_offset_rad.clear();
   for (int i = 0; i < 64; ++i) {
     const double deg = -16.6 + 33.2 * i / 63.0;
     p.elevation_rad.push_back(deg * offroad::kPi<double> / 180.0);
@@ -52,17 +51,7 @@ offroad::sim::LidarSimulatorParams os1_64_like() {
   p.range_resolution_m = 0.001;
   return p;
 }
-constexpr offroad::hardware::SensorMount kLidarMount{0.10, 0.0, 0.60, 0.0, 0.0, 0.0};
-
-Eigen::Isometry3d to_isometry(const offroad::hardware::SensorMount& m) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = (Eigen::AngleAxisd(m.yaw_rad, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(m.pitch_rad, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(m.roll_rad, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  t.translation() = Eigen::Vector3d(m.x_m, m.y_m, m.z_m);
-  return t;
-}
+constexpr offroad::SensorMount kLidarMount{0.10, 0.0, 0.60, 0.0, 0.0, 0.0};
 
 // ---- 3. The mapping half: a finer, smaller map and a lower obstacle threshold for a low robot.
 offroad::TerrainMapperParams mapper_params() {
@@ -99,7 +88,7 @@ offroad::PipelineParams pipeline_params() {
   q.speed_mps = kRobot.drive_speed_mps;
   q.goal_tolerance_m = 0.75;
   q.approach_min_speed_mps = 0.3;
-  q.base_from_sensor = to_isometry(kLidarMount);
+  q.base_from_sensor = offroad::to_isometry(kLidarMount);
   q.astar.max_expansions = 30000;
   q.astar.min_cell_cost = 1.0;
   q.sampler.speed_mps = kRobot.drive_speed_mps;
@@ -137,12 +126,14 @@ int main(int argc, char** argv) {
     // ---- 6. Drive it in the simulator, with the robot's own body and lidar.
     offroad::sim::ScenarioParams sp;
     sp.seed = seed;
+    sp.corridor_half_width_m = 1.38;  // the Warthog's worlds (a corridor of two 1.38 m widths): roomy here
     const offroad::sim::Scenario scenario = offroad::sim::make_scenario(scenario_name, sp);
     offroad::examples::ClosedLoopOptions options;
     options.vehicle.track_width_m = kRobot.track_width_m;
     options.vehicle.wheelbase_m = kRobot.wheelbase_m;
     options.vehicle.footprint_radius_m = kRobot.footprint_radius_m;
     options.vehicle.max_speed_mps = kRobot.max_speed_mps;
+    options.vehicle.max_yaw_rate_radps = kRobot.max_yaw_rate_radps;
     options.vehicle.seed = seed;
     options.lidar = os1_64_like();
     options.lidar.seed = seed + 1000;

@@ -32,6 +32,7 @@
 #include "common/png_writer.hpp"
 #include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 
@@ -258,56 +259,56 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
     const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
     if (trace && t >= next_trace_s) {
       next_trace_s = t + trace_period_s;
-      const auto& path = p.path();
-      const Eigen::Vector2d end = path.points.empty() ? Eigen::Vector2d::Zero() : path.points.back();
+      const offroad::PipelineTelemetry tm = p.telemetry();
+      const auto& points = p.path().result.points;
+      const Eigen::Vector2d end = points.empty() ? Eigen::Vector2d::Zero() : points.back();
       std::fprintf(stderr,
                    "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) world_from_local=(%.2f,%.2f,%.3f) status=%s "
                    "v=%.2f w=%.2f astar=%s path_end_local=(%.1f,%.1f) clear=%.2f",
-                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, p.world_pose().x, p.world_pose().y,
-                   p.world_pose().yaw, p.world_from_local().x, p.world_from_local().y, p.world_from_local().yaw,
-                   offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, offroad::to_string(path.status),
-                   end.x(), end.y(), car.clearance_m());
-      if (p.has_sampler_result()) {
-        const auto& r = p.sampler_result();
+                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, tm.world_pose.x, tm.world_pose.y,
+                   tm.world_pose.yaw, tm.world_from_local.x, tm.world_from_local.y, tm.world_from_local.yaw,
+                   offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
+                   offroad::to_string(tm.last_search.status), end.x(), end.y(), car.clearance_m());
+      if (tm.sampler_result != nullptr) {
+        const auto& r = *tm.sampler_result;
         std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
                      r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
                      r.best.cost.heading, r.best.cost.curvature, r.lethal);
       }
       std::fprintf(stderr, "\n");
     }
-    if (cmd.planned && !fig.first_path_world_from_local && p.has_path()) {
-      fig.first_path_world_from_local = p.world_from_local();
+    if (cmd.planned && !fig.first_path_world_from_local && p.path().valid) {
+      fig.first_path_world_from_local = p.telemetry().world_from_local;
     }
-    if (t >= fig.next_paint_s && p.has_path()) {
+    if (t >= fig.next_paint_s && p.path().valid) {
       // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
       // lockstep loop (latency 1 control period) this wait changes nothing: the next step() would
       // have waited for the same map.
       if constexpr (kThreaded) p.wait_for_mapping();
-      paint_cost(fig, p.mapper(), p.world_from_local(), at, 12.0);
+      paint_cost(fig, p.mapper(), p.telemetry().world_from_local, at, 12.0);
       fig.next_paint_s = t + 0.5;
     }
-    if (cmd.sampled && p.reference_valid() && t >= fig.next_chosen_s) {
+    if (cmd.sampled && p.telemetry().reference_valid && t >= fig.next_chosen_s) {
+      const offroad::PipelineTelemetry tm = p.telemetry();
       std::vector<Eigen::Vector2d> line;
-      for (const auto& q : p.reference()) {
-        line.push_back(offroad::transform_point(p.world_from_local(), Eigen::Vector2d(q.x, q.y)));
-      }
+      for (const auto& q : tm.reference) line.push_back(offroad::transform_point(tm.world_from_local, {q.x, q.y}));
       fig.chosen.push_back(line);
       fig.next_chosen_s = t + 1.0;
     }
     const double progress =
         (at - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm() /
         std::max(1.0, (scenario.goal_m - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm());
-    if (cmd.sampled && p.has_sampler_result() && fig.candidate_moments < 4 &&
+    if (cmd.sampled && p.telemetry().sampler_result != nullptr && fig.candidate_moments < 4 &&
         progress >= moments[fig.candidate_moments]) {
       ++fig.candidate_moments;
-      const auto& r = p.sampler_result();
+      const auto& r = *p.telemetry().sampler_result;
       for (const auto& c : r.candidates) {
         if (c.index < 0) continue;
         std::vector<Eigen::Vector2d> line;
         const double horizon = p.sampler().params().horizon_s;
         for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
           const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
-          line.push_back(offroad::transform_point(p.world_from_local(), Eigen::Vector2d(q.x, q.y)));
+          line.push_back(offroad::transform_point(p.telemetry().world_from_local, Eigen::Vector2d(q.x, q.y)));
         }
         fig.candidates.push_back(line);
       }
@@ -316,18 +317,18 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
   const offroad::examples::ClosedLoopResult r =
       offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
   if constexpr (kThreaded) pipeline.wait_for_mapping();
-  paint_cost(fig, pipeline.mapper(), pipeline.world_from_local(),
+  paint_cost(fig, pipeline.mapper(), pipeline.telemetry().world_from_local,
              r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
 
   std::filesystem::create_directories(args.out_dir);
   const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
   std::vector<Eigen::Vector2d> first_path;
-  for (const Eigen::Vector2d& q : pipeline.first_path()) {
+  for (const Eigen::Vector2d& q : pipeline.telemetry().first_path) {
     first_path.push_back(offroad::transform_point(fig.first_path_world_from_local.value_or(offroad::Pose2d{}), q));
   }
   write_figure(fig, scenario, first_path, r.driven, png);
 
-  const auto& c = pipeline.counters();
+  const offroad::PipelineCounters c = pipeline.telemetry().counters;
   std::fprintf(
       stderr,
       "offroad_demo: figure %s; plans=%llu (on demand %llu, budget hit %llu, kept %llu) samples=%llu (slowed %llu, "
@@ -380,7 +381,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    offroad::sim::ScenarioParams sp;
+    offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
     sp.seed = args.seed;
     const offroad::sim::Scenario scenario = offroad::sim::make_scenario(args.scenario, sp);
 

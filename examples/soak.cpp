@@ -44,6 +44,7 @@
 #include "common/closed_loop_driver.hpp"
 #include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_alloc_counter.hpp"
 
@@ -212,7 +213,7 @@ struct MapAtObstacle {
   int near_lethal = 0;
 };
 MapAtObstacle map_at(const WarthogVlp32cPipeline& pipeline, const Driver& driver, const Touched& t) {
-  const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.world_from_local()),
+  const Eigen::Vector2d at = offroad::transform_point(offroad::inverse(pipeline.telemetry().world_from_local),
                                                       driver.placement().point(Eigen::Vector2d(t.x, t.y)));
   const auto& mapper = pipeline.mapper();
   const offroad::GridGeometry& g = mapper.geometry();
@@ -250,7 +251,7 @@ int main(int argc, char** argv) {
     std::vector<offroad::sim::Scenario> worlds;
     for (std::uint64_t s = 0; s < 2; ++s) {
       for (const auto name : offroad::sim::kScenarioNames) {
-        offroad::sim::ScenarioParams sp;
+        offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
         sp.seed = args.seed + s;
         worlds.push_back(offroad::sim::make_scenario(name, sp));
       }
@@ -317,7 +318,7 @@ int main(int argc, char** argv) {
       const offroad::Pose2d est = pipeline.fusion().pose();
       nan |= !std::isfinite(est.x) || !std::isfinite(est.y) || !std::isfinite(est.yaw);
       if (cmd.status != PipelineStatus::kWaitingForMap && cmd.status != PipelineStatus::kNoGoal) {
-        const offroad::Pose2d& used = pipeline.pose();
+        const offroad::Pose2d used = pipeline.telemetry().pose;
         nan |= !std::isfinite(used.x) || !std::isfinite(used.y) || !std::isfinite(used.yaw);
       }
       if (c.mapped) nan |= cost_map_has_nan(pipeline.mapper());
@@ -328,7 +329,7 @@ int main(int argc, char** argv) {
       (warm ? allocs_after : allocs_warmup) += allocs;
       minute_allocs += allocs;
       minute_cycle_ms.push_back(c.cycle_ms);
-      if (c.mapped) minute_map_ms.push_back(pipeline.times().map_ms);
+      if (c.mapped) minute_map_ms.push_back(pipeline.telemetry().times.map_ms);
       cycle_ms_max_all = std::max(cycle_ms_max_all, c.cycle_ms);
       if (c.collided) {
         const offroad::Pose2d p = driver.true_pose();
@@ -346,8 +347,8 @@ int main(int argc, char** argv) {
       }
       if (c.t_s >= trace_from_s) {
         const offroad::Pose2d p = driver.true_pose();
-        const offroad::Pose2d& l = pipeline.pose();
-        const offroad::Pose2d& w = pipeline.world_pose();
+        const offroad::Pose2d l = pipeline.telemetry().pose;
+        const offroad::Pose2d w = pipeline.telemetry().world_pose;
         const Touched t = touched(worlds[world].world, driver.vehicle());
         const MapAtObstacle m = map_at(pipeline, driver, t);
         std::fprintf(stderr,
@@ -360,7 +361,7 @@ int main(int argc, char** argv) {
                      m.inside ? static_cast<double>(m.certainty) : -1.0, m.inside ? static_cast<double>(m.cost) : -1.0,
                      static_cast<double>(m.near_certainty), static_cast<double>(m.near_obstacle), m.near_lethal,
                      static_cast<int>(pipeline.mapper().ring().scans_held()),
-                     pipeline.has_sampler_result() ? pipeline.sampler_result().lethal : 0);
+                     pipeline.telemetry().sampler_result != nullptr ? pipeline.telemetry().sampler_result->lethal : 0);
       }
       ++status_counts[static_cast<int>(cmd.status)];
       // ---- the digest: commands, trajectory, A* paths ----
@@ -372,7 +373,7 @@ int main(int argc, char** argv) {
       digest.value(truth.y);
       digest.value(truth.yaw);
       if (cmd.planned) {
-        for (const Eigen::Vector2d& p : pipeline.path().points) digest.bytes(p.data(), sizeof(double) * 2);
+        for (const Eigen::Vector2d& p : pipeline.path().result.points) digest.bytes(p.data(), sizeof(double) * 2);
       }
 
       // ---- the task: drive to the goal, stop, go on into the next world ----
@@ -468,7 +469,7 @@ int main(int argc, char** argv) {
     const bool time_flat = last <= 1.5 * median_p50 + 0.1;
     const bool ok = collisions == 0 && nan_cycles == 0 && allocs_after == 0 && rss_flat && time_flat;
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const auto& k = pipeline.counters();
+    const offroad::PipelineCounters k = pipeline.telemetry().counters;
     std::printf(
         "soak_detail legs=%ld arrived=%ld timeouts=%ld distance_m=%.0f allocs_warmup=%ld allocs_after_warmup=%ld "
         "rss_kb_max_after_warmup=%ld cycle_ms_max=%.3f driving=%ld slowed=%ld stopped=%ld arrived_cycles=%ld "

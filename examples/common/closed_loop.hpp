@@ -13,11 +13,12 @@
 #include <utility>
 #include <vector>
 
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/threaded_pipeline.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
-#include "offroad/compose/pipeline.hpp"
-#include "offroad/compose/threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
@@ -29,9 +30,9 @@ struct ClosedLoopOptions {
   /// Vehicle simulation steps per control period.
   int substeps = 3;
   bool stop_on_collision = true;
-  sim::VehicleSimulatorParams vehicle;
-  sim::LidarSimulatorParams lidar;
-  hardware::SensorMount mount = hardware::kWarthogLidarMount;
+  sim::VehicleSimulatorParams vehicle = warthog_vehicle_simulator_params();
+  sim::LidarSimulatorParams lidar = vlp32c_lidar_simulator_params();
+  SensorMount mount = hardware::kWarthogLidarMount;
   /// Sensor standard deviations the EKF is told (slip is not in the odometry's noise model, so the
   /// odometry speed gets extra variance proportional to speed).
   double odometry_speed_stddev_mps = 0.05;
@@ -148,7 +149,7 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
         if constexpr (kThreaded) {
           steps_to_wait = options.threaded_map_latency_steps;
         } else {
-          out.map_ms.push_back(pipeline.times().map_ms);
+          out.map_ms.push_back(pipeline.telemetry().times.map_ms);
         }
         cycle += ms(a, b);
       }
@@ -158,7 +159,8 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
       if (steps_to_wait == 0) {
         pipeline.wait_for_mapping();
         const auto& snapshot = pipeline.snapshot();
-        if (snapshot.mapped && snapshot.sequence != timed_snapshot) out.map_ms.push_back(pipeline.times().map_ms);
+        if (snapshot.mapped && snapshot.sequence != timed_snapshot)
+          out.map_ms.push_back(pipeline.telemetry().times.map_ms);
         timed_snapshot = snapshot.sequence;
       }
       if (steps_to_wait >= 0) --steps_to_wait;
@@ -167,10 +169,10 @@ ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipel
     cmd = pipeline.step(t);
     const auto b = Clock::now();
     cycle += ms(a, b);
-    if (cmd.planned) out.plan_ms.push_back(pipeline.times().plan_ms);
-    if (cmd.sampled) out.sample_ms.push_back(pipeline.times().sample_ms);
+    if (cmd.planned) out.plan_ms.push_back(pipeline.telemetry().times.plan_ms);
+    if (cmd.sampled) out.sample_ms.push_back(pipeline.telemetry().times.sample_ms);
     if (cmd.status == PipelineStatus::kDriving || cmd.status == PipelineStatus::kSlowed) {
-      out.control_ms.push_back(pipeline.times().control_ms);
+      out.control_ms.push_back(pipeline.telemetry().times.control_ms);
     }
     out.cycle_ms.push_back(cycle);
     if (cmd.status == PipelineStatus::kStopped) ++out.stopped_cycles;

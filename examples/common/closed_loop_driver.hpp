@@ -24,6 +24,7 @@
 #include "offroad/core/pose2.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/compose/pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -49,9 +50,9 @@ struct PlanarPlacement {
 struct ClosedLoopDriverOptions {
   /// Vehicle simulation steps per control period.
   int substeps = 3;
-  sim::VehicleSimulatorParams vehicle;
-  sim::LidarSimulatorParams lidar;
-  hardware::SensorMount mount = hardware::kWarthogLidarMount;
+  sim::VehicleSimulatorParams vehicle = warthog_vehicle_simulator_params();
+  sim::LidarSimulatorParams lidar = vlp32c_lidar_simulator_params();
+  SensorMount mount = hardware::kWarthogLidarMount;
   /// Sensor standard deviations the EKF is told (as in ClosedLoopOptions).
   double odometry_speed_stddev_mps = 0.05;
   double odometry_speed_stddev_fraction = 0.05;

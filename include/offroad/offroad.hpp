@@ -4,6 +4,8 @@
 /// units; this one is for quick starts and for checking that every header compiles together.
 
 #include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/pipeline_core.hpp"
+#include "offroad/compose/pipeline_params.hpp"
 #include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/compose/threaded_pipeline.hpp"
 #include "offroad/compose/triple_buffer.hpp"
@@ -19,6 +21,7 @@
 #include "offroad/core/math.hpp"
 #include "offroad/core/point_access.hpp"
 #include "offroad/core/pose2.hpp"
+#include "offroad/core/sensor_mount.hpp"
 #include "offroad/core/simd_dispatch.hpp"
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
@@ -53,6 +56,7 @@
 #include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline_params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/height_field.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
@@ -60,5 +64,6 @@
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
+#include "offroad/sim/unset_parameter.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
 #include "offroad/version.hpp"

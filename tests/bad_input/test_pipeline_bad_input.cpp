@@ -14,11 +14,11 @@
 #include <random>
 #include <vector>
 
+#include "offroad/compose/pipeline.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
-#include "offroad/compose/pipeline.hpp"
 #include "offroad_test_data.hpp"
 
 #include "offroad_alloc_counter.hpp"  // this executable's one replacement of operator new
@@ -97,9 +97,9 @@ TEST(PipelineBadGoal, AGoalABillionMetresAwayIsProjectedOntoTheMap) {
   p.add_scan(0.0, kNoPoints);
   const auto cmd = p.step(0.0);
   EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
-  ASSERT_TRUE(p.has_path());
-  EXPECT_TRUE(p.path().goal_projected);
-  EXPECT_EQ(p.path().end_cell, Eigen::Vector2i(p.mapper().geometry.width - 1, 0));  // the corner towards it
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_TRUE(p.path().result.goal_projected);
+  EXPECT_EQ(p.path().result.end_cell, Eigen::Vector2i(p.mapper().geometry.width - 1, 0));  // the corner towards it
   EXPECT_TRUE(std::isfinite(cmd.speed_mps) && std::isfinite(cmd.yaw_rate_radps));
   EXPECT_LT(cmd.yaw_rate_radps, 0.0);  // turning right, towards -45 degrees
 }
@@ -117,11 +117,11 @@ TEST(PipelineBlocked, EveryPathBlockedGivesStoppedAndAZeroCommand) {
   p.set_goal({12.0, 0.0});
   p.add_scan(0.0, kNoPoints);
   expect_stop(p.step(0.0), PipelineStatus::kStopped);
-  EXPECT_FALSE(p.has_path());
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::kNoPath);
+  EXPECT_FALSE(p.path().valid);
+  EXPECT_EQ(p.path().result.status, offroad::AStarStatus::kNoPath);
   // Later cycles keep stopping (and keep re-planning at the A* rate), never a NaN or a motion.
   for (int k = 1; k <= 30; ++k) expect_stop(p.step(k / 30.0), PipelineStatus::kStopped);
-  EXPECT_GE(p.counters().plans, 5u);
+  EXPECT_GE(p.telemetry().counters.plans, 5u);
 }
 
 TEST(PipelineBlocked, StartInsideALethalCellEscapesOrStopsClearly) {
@@ -133,9 +133,9 @@ TEST(PipelineBlocked, StartInsideALethalCellEscapesOrStopsClearly) {
   p.add_scan(0.0, kNoPoints);
   const auto cmd = p.step(0.0);
   // A* escapes to the nearest free cell and plans from there ...
-  ASSERT_TRUE(p.has_path());
-  EXPECT_TRUE(p.path().start_escaped);
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::kReached);
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_TRUE(p.path().result.start_escaped);
+  EXPECT_EQ(p.path().result.status, offroad::AStarStatus::kReached);
   // ... but every trajectory starts in the lethal cell: the sampler says stop, the command is zero.
   expect_stop(cmd, PipelineStatus::kStopped);
 
@@ -148,8 +148,8 @@ TEST(PipelineBlocked, StartInsideALethalCellEscapesOrStopsClearly) {
   q.set_goal({10.0, 0.0});
   q.add_scan(0.0, kNoPoints);
   expect_stop(q.step(0.0), PipelineStatus::kStopped);
-  EXPECT_FALSE(q.has_path());
-  EXPECT_EQ(q.path().status, offroad::AStarStatus::kInvalidStart);
+  EXPECT_FALSE(q.path().valid);
+  EXPECT_EQ(q.path().result.status, offroad::AStarStatus::kInvalidStart);
 }
 
 TEST(PipelineBadTime, NonFiniteTimesAreSkippedWithAZeroCommand) {
@@ -158,7 +158,7 @@ TEST(PipelineBadTime, NonFiniteTimesAreSkippedWithAZeroCommand) {
   p.set_goal({10.0, 0.0});
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(p.add_scan(nan, kNoPoints));
-  EXPECT_EQ(p.counters().scans_skipped, 1u);
+  EXPECT_EQ(p.telemetry().counters.scans_skipped, 1u);
   EXPECT_EQ(p.mapper().updates, 0);
   p.add_scan(0.0, kNoPoints);
   expect_stop(p.step(nan), PipelineStatus::kWaitingForMap);
@@ -241,7 +241,7 @@ TEST(PipelineBigJump, InTheWorldFrameAPoseJumpLongerThanTheMapClearsTheWholeMap)
   p.fusion().reset(1.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
   ASSERT_TRUE(p.add_scan(1.0, std::vector<Eigen::Vector3f>{}));
   EXPECT_EQ((p.mapper().fused().certainty.array() > 0.0f).count(), observed_before);
-  EXPECT_EQ(p.counters().scans_without_data, 1u);
+  EXPECT_EQ(p.telemetry().counters.scans_without_data, 1u);
   // The next scan with data recentres the map 1 km away and nothing of the first map is left:
   // the cells observed, and their heights, are those of a pipeline that only ever saw this scan
   // at the new pose. (Certainty differs: the first scan is still one of the n held.)
@@ -290,14 +290,14 @@ TEST(PipelineBigJump, InTheOdometryFrameAPoseJumpKeepsTheMapAndMovesTheGoal) {
   EXPECT_EQ(p.mapper().fused().geometry.origin_gx, origin_gx);
   EXPECT_EQ(p.mapper().fused().geometry.origin_gy, origin_gy);
   EXPECT_GE((p.mapper().fused().certainty.array() > 0.0f).count(), observed_before);
-  EXPECT_NEAR(p.pose().x, 0.0, 1e-9);
-  EXPECT_NEAR(p.pose().y, 0.0, 1e-9);
-  EXPECT_NEAR(p.world_from_local().x, 1000.0, 1e-9);
-  EXPECT_NEAR(p.world_from_local().y, -500.0, 1e-9);
-  EXPECT_NEAR((p.local_goal() - Eigen::Vector2d(-990.0, 500.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(p.telemetry().pose.x, 0.0, 1e-9);
+  EXPECT_NEAR(p.telemetry().pose.y, 0.0, 1e-9);
+  EXPECT_NEAR(p.telemetry().world_from_local.x, 1000.0, 1e-9);
+  EXPECT_NEAR(p.telemetry().world_from_local.y, -500.0, 1e-9);
+  EXPECT_NEAR((p.telemetry().local_goal - Eigen::Vector2d(-990.0, 500.0)).norm(), 0.0, 1e-9);
   // A* projects the far goal onto the map (bad-input row "goal at 1e9 m").
-  ASSERT_TRUE(p.has_path());
-  EXPECT_TRUE(p.path().goal_projected);
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_TRUE(p.path().result.goal_projected);
 }
 
 TEST(PipelineEmptyScan, AFirstScanWithoutDataIsNoMap) {
@@ -310,7 +310,7 @@ TEST(PipelineEmptyScan, AFirstScanWithoutDataIsNoMap) {
   const std::vector<Eigen::Vector3f> rejected(1000, Eigen::Vector3f(nan, 1.0f, 0.0f));
   ASSERT_TRUE(p.add_scan(0.0, std::vector<Eigen::Vector3f>{}));
   ASSERT_TRUE(p.add_scan(0.1, rejected));
-  EXPECT_EQ(p.counters().scans_without_data, 2u);
+  EXPECT_EQ(p.telemetry().counters.scans_without_data, 2u);
   // No map was made, so the pipeline neither plans nor drives on the blank map it was built with.
   const auto cmd = p.step(0.15);
   EXPECT_EQ(cmd.status, offroad::PipelineStatus::kWaitingForMap);

@@ -5,6 +5,7 @@
 
 #include "common/closed_loop.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"
 
@@ -16,7 +17,7 @@ TEST(PipelineClosedLoop, ConesArrivesWithoutCollision) {
 #else
   const std::uint64_t seed = 1;
   OFFROAD_PRINT_SEED(seed);
-  offroad::sim::ScenarioParams sp;
+  offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
   sp.seed = seed;
   const offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", sp);
   offroad::WarthogVlp32cPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
@@ -35,7 +36,7 @@ TEST(PipelineClosedLoop, ConesArrivesWithoutCollision) {
   EXPECT_LT(r.path_m, 50.0);
   // The planner drove on the estimate, and the estimate stayed close to the truth.
   EXPECT_LT(r.max_position_error_m, 1.0);
-  EXPECT_EQ(pipeline.counters().samples_infeasible, 0u);
+  EXPECT_EQ(pipeline.telemetry().counters.samples_infeasible, 0u);
 #endif
 }
 

@@ -8,11 +8,11 @@
 #include <cmath>
 #include <vector>
 
+#include "offroad/compose/pipeline.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/compose/pipeline.hpp"
 
 namespace {
 
@@ -67,7 +67,7 @@ TEST(Pipeline, WaitsForGoalAndMapWithZeroCommand) {
 TEST(Pipeline, ScansBeforeTheFilterIsInitialisedAreSkipped) {
   TestPipeline p;
   EXPECT_FALSE(p.add_scan(0.0, kNoPoints));
-  EXPECT_EQ(p.counters().scans_skipped, 1u);
+  EXPECT_EQ(p.telemetry().counters.scans_skipped, 1u);
   EXPECT_EQ(p.mapper().updates, 0);
 }
 
@@ -88,12 +88,12 @@ TEST(Pipeline, RunsEachStageAtItsRate) {
     samples += cmd.sampled ? 1 : 0;
     EXPECT_EQ(cmd.status, PipelineStatus::kDriving) << "t=" << t;
   }
-  EXPECT_EQ(p.counters().scans_mapped, 30u);  // 10 Hz over 3 s
+  EXPECT_EQ(p.telemetry().counters.scans_mapped, 30u);  // 10 Hz over 3 s
   EXPECT_EQ(p.mapper().updates, 30);
   EXPECT_EQ(plans, 15);    // 5 Hz over 3 s
   EXPECT_EQ(samples, 90);  // 30 Hz: every step
-  EXPECT_EQ(p.counters().controls, 90u);
-  EXPECT_EQ(p.counters().replans_on_demand, 0u);
+  EXPECT_EQ(p.telemetry().counters.controls, 90u);
+  EXPECT_EQ(p.telemetry().counters.replans_on_demand, 0u);
 }
 
 TEST(Pipeline, SlowerSamplerRateSkipsSteps) {
@@ -108,7 +108,7 @@ TEST(Pipeline, SlowerSamplerRateSkipsSteps) {
   for (int k = 0; k < 60; ++k) samples += p.step(k / 30.0).sampled ? 1 : 0;
   EXPECT_EQ(samples, 20);
   // Between samples the tracker keeps following the same reference (it started at a sample time).
-  EXPECT_NEAR(std::fmod(p.reference_start_s() * 10.0, 1.0), 0.0, 1e-6);
+  EXPECT_NEAR(std::fmod(p.telemetry().reference_start_s * 10.0, 1.0), 0.0, 1e-6);
 }
 
 TEST(Pipeline, ReplansAtOnceWhenTheMapPutsALethalCellOnThePath) {
@@ -117,17 +117,17 @@ TEST(Pipeline, ReplansAtOnceWhenTheMapPutsALethalCellOnThePath) {
   p.set_goal({15.0, 0.0});
   p.add_scan(0.0, kNoPoints);
   ASSERT_TRUE(p.step(0.0).planned);
-  ASSERT_TRUE(p.has_path());
-  const auto first = p.path().points;
+  ASSERT_TRUE(p.path().valid);
+  const auto first = p.path().result.points;
   // The straight path runs along y = 0.1 (cell centres). Block it 5 m ahead with a wall.
   for (double y = -1.0; y <= 1.0; y += 0.2) p.mapper().set_world(5.0, y, offroad::kLethalCost);
   EXPECT_FALSE(p.step(1.0 / 30.0).planned);  // not due yet, and the map has not been re-read
   p.add_scan(0.1, kNoPoints);                // the new map invalidates the path
   const auto cmd = p.step(0.1);
   EXPECT_TRUE(cmd.planned);
-  EXPECT_EQ(p.counters().replans_on_demand, 1u);
+  EXPECT_EQ(p.telemetry().counters.replans_on_demand, 1u);
   // The new path avoids the wall.
-  for (const auto& q : p.path().points) {
+  for (const auto& q : p.path().result.points) {
     const Eigen::Vector2i c = p.mapper().geometry.cell_of(q.x(), q.y());
     EXPECT_FALSE(offroad::is_lethal(p.mapper().cost(c.y(), c.x())));
   }
@@ -156,7 +156,7 @@ TEST(Pipeline, KeepsAStillValidPathUnlessTheNewOneIsMuchCheaper) {
   p.add_scan(0.0, kNoPoints);
   ASSERT_TRUE(p.step(0.0).planned);
   double side = 0.0;
-  for (const auto& q : p.path().points) side += q.y();
+  for (const auto& q : p.path().result.points) side += q.y();
   ASSERT_NE(side, 0.0);
   const auto set_side_cost = [&](float cost) {
     for (int iy = 0; iy < m.geometry.height; ++iy) {
@@ -168,18 +168,18 @@ TEST(Pipeline, KeepsAStillValidPathUnlessTheNewOneIsMuchCheaper) {
   };
   const auto path_side = [&] {
     double s = 0.0;
-    for (const auto& q : p.path().points) s += q.y();
+    for (const auto& q : p.path().result.points) s += q.y();
     return s;
   };
   set_side_cost(0.25f);  // old way ~ +10 % over the other: keep it
   p.add_scan(0.1, kNoPoints);
   ASSERT_TRUE(p.step(0.2).planned);  // the periodic 5 Hz re-plan
-  EXPECT_EQ(p.counters().plans_kept, 1u);
+  EXPECT_EQ(p.telemetry().counters.plans_kept, 1u);
   EXPECT_GT(path_side() * side, 0.0);
   set_side_cost(2.0f);  // old way ~ 2.5x the other: switch
   p.add_scan(0.3, kNoPoints);
   ASSERT_TRUE(p.step(0.4).planned);
-  EXPECT_EQ(p.counters().plans_kept, 1u);
+  EXPECT_EQ(p.telemetry().counters.plans_kept, 1u);
   EXPECT_LT(path_side() * side, 0.0);
 }
 
@@ -191,12 +191,12 @@ TEST(Pipeline, ProjectsAFarGoalOntoTheMap) {
   p.add_scan(0.0, kNoPoints);
   const auto cmd = p.step(0.0);
   EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
-  ASSERT_TRUE(p.has_path());
-  EXPECT_TRUE(p.path().goal_projected);
-  EXPECT_EQ(p.path().status, offroad::AStarStatus::kReached);
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_TRUE(p.path().result.goal_projected);
+  EXPECT_EQ(p.path().result.status, offroad::AStarStatus::kReached);
   // The path ends at the map's corner cell towards the goal (the clamp of the goal into the map).
   const GridGeometry& g = p.mapper().geometry;
-  EXPECT_EQ(p.path().end_cell, Eigen::Vector2i(g.width - 1, g.height - 1));
+  EXPECT_EQ(p.path().result.end_cell, Eigen::Vector2i(g.width - 1, g.height - 1));
   // And the vehicle turns towards it (left, the goal is at +45 degrees).
   EXPECT_GT(cmd.yaw_rate_radps, 0.0);
 }
@@ -234,8 +234,8 @@ TEST(Pipeline, StopsWhenEveryTrajectoryIsLethal) {
   EXPECT_EQ(cmd.status, PipelineStatus::kStopped);
   EXPECT_EQ(cmd.speed_mps, 0.0);
   EXPECT_EQ(cmd.yaw_rate_radps, 0.0);
-  EXPECT_FALSE(p.reference_valid());
-  EXPECT_EQ(p.counters().samples_infeasible, 1u);
+  EXPECT_FALSE(p.telemetry().reference_valid);
+  EXPECT_EQ(p.telemetry().counters.samples_infeasible, 1u);
   EXPECT_EQ(p.sampler().speed_mps(), p.params().sampler.min_speed_mps);  // the last attempt was the slowest
   // Nothing lethal and the vehicle drives again.
   m.cost.setConstant(0.1f);
@@ -259,8 +259,8 @@ TEST(Pipeline, FallsBackToTheSlowestTurnsInATightPocket) {
   const auto cmd = p.step(0.0);
   EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
   EXPECT_EQ(p.sampler().speed_mps(), p.params().sampler.min_speed_mps);
-  ASSERT_TRUE(p.reference_valid());
-  for (const auto& pose : p.reference()) {  // every reference pose lies in a free cell of the pocket
+  ASSERT_TRUE(p.telemetry().reference_valid);
+  for (const auto& pose : p.telemetry().reference) {  // every reference pose lies in a free cell of the pocket
     const Eigen::Vector2i c = m.geometry.cell_of(pose.x, pose.y);
     EXPECT_FALSE(offroad::is_lethal(m.cost(c.y(), c.x()))) << pose.x << ", " << pose.y;
   }
@@ -286,9 +286,10 @@ TEST(Pipeline, SlowsDownWhenOnlyShortTrajectoriesAreFree) {
   EXPECT_EQ(cmd.status, PipelineStatus::kSlowed);
   EXPECT_LT(q.sampler().speed_mps(), 1.5);
   EXPECT_GT(cmd.speed_mps, 0.0);
-  EXPECT_EQ(q.counters().samples_slowed, 1u);
-  ASSERT_TRUE(q.reference_valid());
-  for (const auto& pose : q.reference()) EXPECT_LT(pose.x, 3.2);  // the followed trajectory stops short of the wall
+  EXPECT_EQ(q.telemetry().counters.samples_slowed, 1u);
+  ASSERT_TRUE(q.telemetry().reference_valid);
+  for (const auto& pose : q.telemetry().reference)
+    EXPECT_LT(pose.x, 3.2);  // the followed trajectory stops short of the wall
 }
 
 TEST(Pipeline, PurePursuitFollowsThePath) {
@@ -346,22 +347,23 @@ TEST(Pipeline, AGpsCorrectionMovesTheGoalNotTheMap) {
   TestPipeline p(params);
   drive_with_a_gps_correction(p);
   // The world estimate took the fix (about 0.5 m to the left) ...
-  const double jump = p.world_pose().y;
+  const double jump = p.telemetry().world_pose.y;
   ASSERT_GT(jump, 0.45);
-  EXPECT_NEAR(p.world_pose().x, 1.5, 0.02);
+  EXPECT_NEAR(p.telemetry().world_pose.x, 1.5, 0.02);
   // ... the map's frame did not: the scans and the vehicle stay on the line y = 0 they were on ...
-  EXPECT_NEAR(p.pose().x, 1.5, 1e-6);
-  EXPECT_NEAR(p.pose().y, 0.0, 1e-6);
+  EXPECT_NEAR(p.telemetry().pose.x, 1.5, 1e-6);
+  EXPECT_NEAR(p.telemetry().pose.y, 0.0, 1e-6);
   EXPECT_NEAR(p.mapper().last_pose.translation().y(), 0.0f, 1e-5f);
   EXPECT_NEAR(p.mapper().last_pose.translation().x(), 1.5f, 1e-5f);
   // ... and the goal moved by the correction instead, where A* now plans to.
-  const Eigen::Vector2d world_of_vehicle = offroad::transform_point(p.world_from_local(), {p.pose().x, p.pose().y});
-  EXPECT_NEAR(world_of_vehicle.x(), p.world_pose().x, 1e-9);
-  EXPECT_NEAR(world_of_vehicle.y(), p.world_pose().y, 1e-9);
-  EXPECT_NEAR(p.local_goal().y(), -jump, 0.02);
+  const Eigen::Vector2d world_of_vehicle =
+      offroad::transform_point(p.telemetry().world_from_local, {p.telemetry().pose.x, p.telemetry().pose.y});
+  EXPECT_NEAR(world_of_vehicle.x(), p.telemetry().world_pose.x, 1e-9);
+  EXPECT_NEAR(world_of_vehicle.y(), p.telemetry().world_pose.y, 1e-9);
+  EXPECT_NEAR(p.telemetry().local_goal.y(), -jump, 0.02);
   EXPECT_EQ(*p.goal(), Eigen::Vector2d(15.0, 0.0));  // the goal the caller gave stays as given
-  ASSERT_TRUE(p.has_path());
-  EXPECT_LT((p.path().points.back() - p.local_goal()).norm(), 0.2);  // the goal's cell centre
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_LT((p.path().result.points.back() - p.telemetry().local_goal).norm(), 0.2);  // the goal's cell centre
 }
 
 TEST(Pipeline, InTheWorldFrameAGpsCorrectionMovesTheMap) {
@@ -369,26 +371,26 @@ TEST(Pipeline, InTheWorldFrameAGpsCorrectionMovesTheMap) {
   params.map_frame = offroad::PipelineMapFrame::kWorld;
   TestPipeline p(params);
   drive_with_a_gps_correction(p);
-  const double jump = p.world_pose().y;
+  const double jump = p.telemetry().world_pose.y;
   ASSERT_GT(jump, 0.45);
-  EXPECT_EQ(p.pose().y, jump);                                                           // the map's frame is the world
+  EXPECT_EQ(p.telemetry().pose.y, jump);                                                 // the map's frame is the world
   EXPECT_NEAR(p.mapper().last_pose.translation().y(), static_cast<float>(jump), 1e-5f);  // the scan jumped
-  EXPECT_EQ(p.local_goal(), Eigen::Vector2d(15.0, 0.0));
-  EXPECT_EQ(p.world_from_local().x, 0.0);
-  EXPECT_EQ(p.world_from_local().y, 0.0);
-  EXPECT_EQ(p.world_from_local().yaw, 0.0);
+  EXPECT_EQ(p.telemetry().local_goal, Eigen::Vector2d(15.0, 0.0));
+  EXPECT_EQ(p.telemetry().world_from_local.x, 0.0);
+  EXPECT_EQ(p.telemetry().world_from_local.y, 0.0);
+  EXPECT_EQ(p.telemetry().world_from_local.yaw, 0.0);
 }
 
 TEST(Pipeline, ClearAnchorsTheOdometryFrameOnTheWorldEstimateAgain) {
   TestPipeline p;
   drive_with_a_gps_correction(p);
-  ASSERT_GT(p.world_from_local().y, 0.45);
+  ASSERT_GT(p.telemetry().world_from_local.y, 0.45);
   p.clear();
   p.add_scan(1.6, kNoPoints);
   p.step(1.6);
-  EXPECT_NEAR(p.pose().y, p.world_pose().y, 1e-12);
-  EXPECT_NEAR(p.world_from_local().y, 0.0, 1e-12);
-  EXPECT_NEAR((p.local_goal() - Eigen::Vector2d(15.0, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(p.telemetry().pose.y, p.telemetry().world_pose.y, 1e-12);
+  EXPECT_NEAR(p.telemetry().world_from_local.y, 0.0, 1e-12);
+  EXPECT_NEAR((p.telemetry().local_goal - Eigen::Vector2d(15.0, 0.0)).norm(), 0.0, 1e-9);
 }
 
 TEST(Pipeline, ValidateNamesTheField) {

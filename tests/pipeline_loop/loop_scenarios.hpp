@@ -9,6 +9,7 @@
 #include "common/closed_loop_driver.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace offroad::test {
@@ -18,7 +19,7 @@ namespace offroad::test {
 /// cell outside the ring (ReachedClosest, or its budget runs out on the way); there the sampler finds
 /// every trajectory lethal: slowed, then stopped. The vehicle must never touch a post.
 inline sim::Scenario make_trap_scenario(std::uint64_t seed) {
-  sim::ScenarioParams params;
+  sim::ScenarioParams params = warthog_scenario_params();
   params.seed = seed;
   sim::HeightFieldParams field;
   field.hill_amplitude_m = 0.02;
@@ -44,7 +45,7 @@ inline sim::Scenario make_trap_scenario(std::uint64_t seed) {
 /// trajectory is lethal and the pipeline must stop (and stay stopped, without touching a post);
 /// with 3.5 m only slow turns fit: slowed. Goal 20 m ahead, outside.
 inline sim::Scenario make_pen_scenario(std::uint64_t seed, double ring_m) {
-  sim::ScenarioParams params;
+  sim::ScenarioParams params = warthog_scenario_params();
   params.seed = seed;
   sim::HeightFieldParams field;
   field.hill_amplitude_m = 0.02;

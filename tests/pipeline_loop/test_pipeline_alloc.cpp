@@ -30,7 +30,7 @@ TEST(PipelineLoopAlloc, WholePipelineAllocatesNothingPerCycleAfterWarmUp) {
 #else
   const std::uint64_t seed = 7;
   OFFROAD_PRINT_SEED(seed);
-  offroad::sim::ScenarioParams sp;
+  offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
   sp.seed = seed;
   const offroad::sim::Scenario cones = offroad::sim::make_scenario("cones", sp);
   const offroad::sim::Scenario trap = offroad::test::make_trap_scenario(seed);
@@ -71,7 +71,7 @@ TEST(PipelineLoopAlloc, WholePipelineAllocatesNothingPerCycleAfterWarmUp) {
                               arrived += c.command.status == PipelineStatus::kArrived;
                               planned += c.command.planned;
                             });
-  const auto& k = pipeline.counters();
+  const offroad::PipelineCounters k = pipeline.telemetry().counters;
   std::printf(
       "cycles=%ld warm_up_allocations=%ld stopped=%ld slowed=%ld arrived=%ld plans=%ld replans_on_demand=%llu "
       "budget_hits=%llu plans_kept=%llu samples_infeasible=%llu collisions=%d\n",

@@ -50,7 +50,7 @@ Record drive(const offroad::sim::Scenario& first, const offroad::sim::Scenario& 
                               const offroad::Pose2d e = pipeline.fusion().pose();
                               r.estimate.insert(r.estimate.end(), {e.x, e.y, e.yaw});
                               if (c.command.planned) {
-                                for (const auto& p : pipeline.path().points)
+                                for (const auto& p : pipeline.path().result.points)
                                   r.paths.insert(r.paths.end(), {p.x(), p.y()});
                                 r.paths.insert(r.paths.end(), {nan, nan});
                               }
@@ -66,7 +66,7 @@ Record drive(const offroad::sim::Scenario& first, const offroad::sim::Scenario& 
 TEST(PipelineLoopDeterminism, SameInputsGiveBitIdenticalRuns) {
   const std::uint64_t seed = 3;
   OFFROAD_PRINT_SEED(seed);
-  offroad::sim::ScenarioParams sp;
+  offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
   sp.seed = seed;
   const offroad::sim::Scenario cones = offroad::sim::make_scenario("cones", sp);
 #ifdef NDEBUG

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
@@ -20,11 +21,12 @@ namespace {
 TEST(ThreadedPipelineAlloc, NoAllocationPerCycleOnEitherThreadAfterWarmUp) {
   // The real mapper on simulated scans, mapping concurrently with the control steps (kLatest: no
   // waiting), the EKF fed every period.
-  offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", {});
-  offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start);
-  offroad::sim::LidarSimulator lidar;
+  offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", offroad::warthog_scenario_params());
+  offroad::sim::VehicleSimulator vehicle(scenario.world, scenario.start, offroad::warthog_vehicle_simulator_params());
+  offroad::sim::LidarSimulator lidar(offroad::vlp32c_lidar_simulator_params());
   std::vector<std::vector<Eigen::Vector3f>> scans(4);
-  for (auto& s : scans) lidar.scan(scenario.world, vehicle.world_from_sensor(), s);
+  const Eigen::Isometry3d sensor = vehicle.world_from_sensor(offroad::hardware::kWarthogLidarMount);
+  for (auto& s : scans) lidar.scan(scenario.world, sensor, s);
 
   offroad::WarthogVlp32cThreadedPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
   offroad::PlanarModel::State x0;
@@ -51,13 +53,13 @@ TEST(ThreadedPipelineAlloc, NoAllocationPerCycleOnEitherThreadAfterWarmUp) {
   cycles(60);  // warm-up: first scans, first plans, sampler speeds
   pipeline.wait_for_mapping();
   const long before = offroad::test::allocations();
-  const std::uint64_t mapped_before = pipeline.counters().scans_mapped;
+  const std::uint64_t mapped_before = pipeline.telemetry().counters.scans_mapped;
   cycles(60);
   pipeline.wait_for_mapping();
   const long after = offroad::test::allocations();
   EXPECT_EQ(after - before, 0) << "allocations in 60 cycles after warm-up";
-  EXPECT_GE(pipeline.counters().scans_mapped - mapped_before, 5u);  // the mapping thread did work
-  EXPECT_GT(pipeline.counters().plans, 2u);
+  EXPECT_GE(pipeline.telemetry().counters.scans_mapped - mapped_before, 5u);  // the mapping thread did work
+  EXPECT_GT(pipeline.telemetry().counters.plans, 2u);
   EXPECT_GT(driving, 60u);
 }
 

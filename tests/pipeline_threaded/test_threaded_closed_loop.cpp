@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/closed_loop.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/presets/warthog_vlp32c/threaded_pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"
@@ -38,7 +39,7 @@ TEST(ThreadedClosedLoop, ConesArrivesWithoutCollision) {
 #else
   const std::uint64_t seed = 1;
   OFFROAD_PRINT_SEED(seed);
-  offroad::sim::ScenarioParams sp;
+  offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
   sp.seed = seed;
   const offroad::sim::Scenario scenario = offroad::sim::make_scenario("cones", sp);
   offroad::WarthogVlp32cThreadedPipeline pipeline(offroad::warthog_vlp32c_pipeline_params(3.0));
@@ -50,14 +51,14 @@ TEST(ThreadedClosedLoop, ConesArrivesWithoutCollision) {
   EXPECT_LT(r.time_s, 25.0);
   EXPECT_LT(r.path_m, 50.0);
   EXPECT_LT(r.max_position_error_m, 1.0);
-  EXPECT_EQ(pipeline.counters().samples_infeasible, 0u);
+  EXPECT_EQ(pipeline.telemetry().counters.samples_infeasible, 0u);
   // Lockstep: every scan mapped, every snapshot used, and A* ran on the mapping thread (the loop
   // may stop on arrival before it waits for the last scan's map).
   pipeline.wait_for_mapping();
   EXPECT_EQ(pipeline.stats().scans_dropped, 0u);
   EXPECT_EQ(pipeline.stats().snapshots_skipped, 0u);
-  EXPECT_EQ(pipeline.counters().scans_mapped, pipeline.stats().scans_submitted);
-  EXPECT_GE(pipeline.counters().plans, static_cast<std::uint64_t>(r.time_s * 5.0) - 1);
+  EXPECT_EQ(pipeline.telemetry().counters.scans_mapped, pipeline.stats().scans_submitted);
+  EXPECT_GE(pipeline.telemetry().counters.plans, static_cast<std::uint64_t>(r.time_s * 5.0) - 1);
   EXPECT_FALSE(r.map_ms.empty());
 #endif
 }
@@ -71,7 +72,7 @@ TEST(ThreadedClosedLoop, LockstepRunIsReproducible) {
 #else
   const std::uint64_t seed = 3;
   OFFROAD_PRINT_SEED(seed);
-  offroad::sim::ScenarioParams sp;
+  offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
   sp.seed = seed;
   const offroad::sim::Scenario scenario = offroad::sim::make_scenario("forest", sp);
   std::vector<offroad::examples::ClosedLoopResult> runs;

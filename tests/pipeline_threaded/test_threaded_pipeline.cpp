@@ -19,11 +19,11 @@
 #include <thread>
 #include <vector>
 
-#include "offroad/core/grid_geometry.hpp"
-#include "offroad/core/grid_view.hpp"
 #include "offroad/compose/pipeline.hpp"
 #include "offroad/compose/threaded_pipeline.hpp"
 #include "offroad/compose/triple_buffer.hpp"
+#include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/grid_view.hpp"
 #include "offroad_test_data.hpp"
 
 namespace {
@@ -113,11 +113,11 @@ std::string inconsistency(const PipelineSnapshot& s) {
   }
   if (s.path_map_sequence > s.map_sequence) return "path from a future map";
   if (s.planned && s.path_map_sequence != s.map_sequence) return "planned, but not on this map";
-  if (!s.has_path) return "";
+  if (!s.path.valid) return "";
   // The path crosses the wall column through the gap of the map it was planned on.
   const int path_gap = StampMapper::gap_row(s.path_map_sequence);
   bool crossed = false;
-  for (const auto& q : s.path.points) {
+  for (const auto& q : s.path.result.points) {
     const Eigen::Vector2i c = s.geometry.cell_of(q.x(), q.y());
     if (c.x() != StampMapper::kWallColumn) continue;
     crossed = true;
@@ -195,17 +195,17 @@ TEST(ThreadedPipeline, MapsOnItsOwnThreadAndPlansOnTheScanPose) {
   EXPECT_EQ(s.sequence, 1u);
   EXPECT_EQ(s.map_sequence, 1u);
   EXPECT_TRUE(s.planned);
-  ASSERT_TRUE(s.has_path);
+  ASSERT_TRUE(s.path.valid);
   EXPECT_EQ(inconsistency(s), "");
-  EXPECT_LT((s.path.points.front() - Eigen::Vector2d(0.0, 0.0)).norm(), 0.2);
+  EXPECT_LT((s.path.result.points.front() - Eigen::Vector2d(0.0, 0.0)).norm(), 0.2);
   const auto cmd = p.step(0.0);
   EXPECT_TRUE(cmd.planned);
   EXPECT_TRUE(cmd.sampled);
   EXPECT_EQ(cmd.status, PipelineStatus::kDriving);
   EXPECT_GT(cmd.speed_mps, 0.0);
   EXPECT_FALSE(p.step(1.0 / 30.0).planned);  // reported once
-  EXPECT_EQ(p.counters().scans_mapped, 1u);
-  EXPECT_EQ(p.counters().plans, 1u);
+  EXPECT_EQ(p.telemetry().counters.scans_mapped, 1u);
+  EXPECT_EQ(p.telemetry().counters.plans, 1u);
 }
 
 TEST(ThreadedPipeline, AGpsCorrectionMovesTheGoalNotTheMap) {
@@ -225,22 +225,22 @@ TEST(ThreadedPipeline, AGpsCorrectionMovesTheGoalNotTheMap) {
     if (p.add_scan(t, kOnePoint)) p.wait_for_mapping();
     p.step(t);
   }
-  const double jump = p.world_pose().y;
+  const double jump = p.telemetry().world_pose.y;
   ASSERT_GT(jump, 0.45);
   // The scan was placed, and A* started, on the line y = 0 of the map's frame ...
   const PipelineSnapshot& s = p.snapshot();
   EXPECT_DOUBLE_EQ(s.scan_time_s, 1.5);
   EXPECT_NEAR(s.scan_pose.x, 1.5, 1e-6);
   EXPECT_NEAR(s.scan_pose.y, 0.0, 1e-6);
-  EXPECT_NEAR(p.pose().y, 0.0, 1e-6);
+  EXPECT_NEAR(p.telemetry().pose.y, 0.0, 1e-6);
   // ... towards the world goal moved by the scan's world_from_local.
   // (world_from_local also turns by the yaw the fix corrected through its correlation with y, a
   // few 1e-5 rad, so its y is the jump to within that times x = 1.5 m.)
   EXPECT_NEAR(s.scan_world_from_local.y, jump, 1e-3);
-  EXPECT_NEAR(p.world_from_local().y, jump, 1e-3);
-  EXPECT_NEAR(p.local_goal().y(), -jump, 0.02);
-  ASSERT_TRUE(s.has_path);
-  EXPECT_LT((s.path.points.back() - p.local_goal()).norm(), 0.2);  // the goal's cell centre
+  EXPECT_NEAR(p.telemetry().world_from_local.y, jump, 1e-3);
+  EXPECT_NEAR(p.telemetry().local_goal.y(), -jump, 0.02);
+  ASSERT_TRUE(s.path.valid);
+  EXPECT_LT((s.path.result.points.back() - p.telemetry().local_goal).norm(), 0.2);  // the goal's cell centre
 }
 
 TEST(ThreadedPipeline, StepNeverWaitsForTheMapper) {
@@ -291,10 +291,10 @@ TEST(ThreadedPipeline, PlansAtTheAStarRateOnTheScanClock) {
     samples += cmd.sampled ? 1 : 0;
     EXPECT_EQ(cmd.status, PipelineStatus::kDriving) << "t=" << t;
   }
-  EXPECT_EQ(p.counters().scans_mapped, 30u);
-  EXPECT_EQ(p.counters().scans_skipped, 30u);
+  EXPECT_EQ(p.telemetry().counters.scans_mapped, 30u);
+  EXPECT_EQ(p.telemetry().counters.scans_skipped, 30u);
   EXPECT_EQ(plans, 15);  // 5 Hz over 3 s
-  EXPECT_EQ(p.counters().plans, 15u);
+  EXPECT_EQ(p.telemetry().counters.plans, 15u);
   EXPECT_EQ(samples, 90);
   EXPECT_EQ(p.stats().scans_dropped, 0u);
   EXPECT_EQ(p.stats().snapshots_skipped, 0u);
@@ -344,10 +344,10 @@ TEST(ThreadedPipeline, LockstepGivesTheSynchronousPipelinesCommands) {
   }
   EXPECT_EQ(compared, kSteps);
   EXPECT_GT(driving, kSteps * 5 / 6);
-  EXPECT_EQ(sync.counters().plans, threaded.counters().plans);
-  EXPECT_EQ(sync.counters().replans_on_demand, threaded.counters().replans_on_demand);
-  EXPECT_GT(threaded.counters().replans_on_demand, 5u);  // the moving gap invalidates the path
-  EXPECT_EQ(sync.path().points, threaded.path().points);
+  EXPECT_EQ(sync.telemetry().counters.plans, threaded.telemetry().counters.plans);
+  EXPECT_EQ(sync.telemetry().counters.replans_on_demand, threaded.telemetry().counters.replans_on_demand);
+  EXPECT_GT(threaded.telemetry().counters.replans_on_demand, 5u);  // the moving gap invalidates the path
+  EXPECT_EQ(sync.path().result.points, threaded.path().result.points);
 }
 
 TEST(ThreadedPipeline, NewGoalIsPlannedOnTheCurrentMapWithoutANewScan) {
@@ -364,9 +364,9 @@ TEST(ThreadedPipeline, NewGoalIsPlannedOnTheCurrentMapWithoutANewScan) {
   p.wait_for_mapping();
   EXPECT_EQ(p.snapshot().map_sequence, 1u);  // no new scan
   EXPECT_TRUE(p.snapshot().planned);
-  ASSERT_TRUE(p.has_path());
-  EXPECT_LT((p.path().points.back() - Eigen::Vector2d(3.0, 4.0)).norm(), 0.3);
-  EXPECT_LT((p.first_path().back() - Eigen::Vector2d(3.0, 4.0)).norm(), 0.3);  // first path of the new goal
+  ASSERT_TRUE(p.path().valid);
+  EXPECT_LT((p.path().result.points.back() - Eigen::Vector2d(3.0, 4.0)).norm(), 0.3);
+  EXPECT_LT((p.telemetry().first_path.back() - Eigen::Vector2d(3.0, 4.0)).norm(), 0.3);  // first path of the new goal
   EXPECT_EQ(p.step(0.1).status, PipelineStatus::kDriving);
 }
 
@@ -464,19 +464,20 @@ TEST(ThreadedPipeline, StressManyFastScansEverySnapshotConsistent) {
   const auto& st = p.stats();
   EXPECT_EQ(st.scans_submitted, static_cast<std::uint64_t>(kScans));
   // Every scan was either mapped or replaced by a newer one before the mapping thread took it.
-  EXPECT_EQ(p.counters().scans_mapped + st.scans_dropped, st.scans_submitted);
-  EXPECT_EQ(p.mapper().updates, p.counters().scans_mapped);
-  EXPECT_EQ(p.snapshot().map_sequence, p.counters().scans_mapped);
+  EXPECT_EQ(p.telemetry().counters.scans_mapped + st.scans_dropped, st.scans_submitted);
+  EXPECT_EQ(p.mapper().updates, p.telemetry().counters.scans_mapped);
+  EXPECT_EQ(p.snapshot().map_sequence, p.telemetry().counters.scans_mapped);
   EXPECT_EQ(inconsistency(p.snapshot()), "");
   // The invariants above are the test; these only check that the two threads interleaved at all
   // (a loaded Debug + ASan run here: ~300 mapped, ~250 snapshots taken; Release: ~1000 / ~750).
   EXPECT_GT(new_snapshots, 20u);
-  EXPECT_GT(p.counters().scans_mapped, 20u);
-  std::printf(
-      "stress: %llu scans, %llu mapped, %llu dropped, %llu snapshots published, %llu taken, %llu skipped\n",
-      static_cast<unsigned long long>(st.scans_submitted), static_cast<unsigned long long>(p.counters().scans_mapped),
-      static_cast<unsigned long long>(st.scans_dropped), static_cast<unsigned long long>(p.snapshot().sequence),
-      static_cast<unsigned long long>(st.snapshots_taken), static_cast<unsigned long long>(st.snapshots_skipped));
+  EXPECT_GT(p.telemetry().counters.scans_mapped, 20u);
+  std::printf("stress: %llu scans, %llu mapped, %llu dropped, %llu snapshots published, %llu taken, %llu skipped\n",
+              static_cast<unsigned long long>(st.scans_submitted),
+              static_cast<unsigned long long>(p.telemetry().counters.scans_mapped),
+              static_cast<unsigned long long>(st.scans_dropped), static_cast<unsigned long long>(p.snapshot().sequence),
+              static_cast<unsigned long long>(st.snapshots_taken),
+              static_cast<unsigned long long>(st.snapshots_skipped));
 }
 
 }  // namespace

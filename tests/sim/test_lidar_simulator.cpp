@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad_test_data.hpp"
@@ -22,7 +25,7 @@ using offroad::sim::TerrainWorld;
 using offroad::sim::test::plane_world;
 
 LidarSimulatorParams noiseless() {
-  LidarSimulatorParams p;
+  LidarSimulatorParams p = offroad::vlp32c_lidar_simulator_params();
   p.range_noise_stddev_m = 0.0;
   p.range_resolution_m = 0.0;
   p.max_range_m = 100.0;
@@ -51,7 +54,7 @@ int beam_of(const Eigen::Vector3f& p) {
 }
 
 TEST(LidarSimulator, Vlp32cGeometry) {
-  const LidarSimulator lidar;
+  const LidarSimulator lidar(offroad::vlp32c_lidar_simulator_params());
   EXPECT_EQ(lidar.beams(), 32);
   EXPECT_EQ(lidar.columns(), 1800);
   EXPECT_EQ(lidar.rays_per_revolution(), 57600);
@@ -165,7 +168,7 @@ TEST(LidarSimulator, NoiseIsGaussianWithTheConfiguredSigmaAndSeeded) {
 
 TEST(LidarSimulator, QuantisesRangesToTheDistanceResolution) {
   const TerrainWorld world = plane_world(60.0, 0.5, 0.0, 0.0, 0.0);
-  LidarSimulatorParams params;  // VLP-32C defaults: noise and the 4 mm quantum
+  LidarSimulatorParams params = offroad::vlp32c_lidar_simulator_params();  // noise and the 4 mm quantum
   params.max_range_m = 50.0;
   LidarSimulator lidar(params);
   std::vector<Eigen::Vector3f> points;
@@ -213,8 +216,8 @@ TEST(LidarSimulator, MotionDuringTheSweepUsesThePoseOfEachFiring) {
 }
 
 TEST(LidarSimulator, ScenarioScanSeesObstaclesAndGround) {
-  const auto scenario = offroad::sim::make_scenario("forest", {});
-  LidarSimulator lidar;
+  const auto scenario = offroad::sim::make_scenario("forest", offroad::warthog_scenario_params());
+  LidarSimulator lidar(offroad::vlp32c_lidar_simulator_params());
   std::vector<Eigen::Vector3f> points;
   Eigen::Isometry3d sensor =
       at(scenario.start.x, scenario.start.y, scenario.world.ground_height(scenario.start.x, scenario.start.y) + 1.08);
@@ -226,7 +229,7 @@ TEST(LidarSimulator, ScenarioScanSeesObstaclesAndGround) {
 }
 
 TEST(LidarSimulator, RejectsBadParameters) {
-  LidarSimulatorParams p;
+  LidarSimulatorParams p = offroad::vlp32c_lidar_simulator_params();
   p.azimuth_offset_rad.pop_back();
   try {
     LidarSimulator bad(p);
@@ -234,12 +237,50 @@ TEST(LidarSimulator, RejectsBadParameters) {
   } catch (const offroad::InvalidParameter& e) {
     EXPECT_EQ(e.parameter(), "azimuth_offset_rad");
   }
-  p = {};
+  p = offroad::vlp32c_lidar_simulator_params();
   p.max_range_m = 0.1;
   EXPECT_THROW(LidarSimulator{p}, offroad::InvalidParameter);
-  p = {};
+  p = offroad::vlp32c_lidar_simulator_params();
   p.azimuth_step_deg = 0.0;
   EXPECT_THROW(LidarSimulator{p}, offroad::InvalidParameter);
+}
+
+// The sensor has no default: each field left unset is named, so nobody simulates a made-up lidar;
+// the VLP-32C preset sets them from hardware.hpp as the sensor's calibration and datasheet give.
+TEST(LidarSimulator, UnsetSensorFieldsAreRejectedByName) {
+  const LidarSimulatorParams vlp32c = offroad::vlp32c_lidar_simulator_params();
+  EXPECT_NO_THROW(vlp32c.validate());
+  EXPECT_EQ(vlp32c.elevation_rad, std::vector<double>(kVlp32c.elevation_rad.begin(), kVlp32c.elevation_rad.end()));
+  EXPECT_EQ(vlp32c.azimuth_offset_rad,
+            std::vector<double>(kVlp32c.azimuth_offset_rad.begin(), kVlp32c.azimuth_offset_rad.end()));
+  EXPECT_EQ(vlp32c.azimuth_step_deg, kVlp32c.azimuth_step_deg);
+  EXPECT_EQ(vlp32c.rotation_rate_hz, kVlp32c.rotation_rate_hz);
+  EXPECT_EQ(vlp32c.min_range_m, kVlp32c.min_range_m);
+  EXPECT_EQ(vlp32c.max_range_m, kVlp32c.max_range_m);
+  EXPECT_EQ(vlp32c.range_noise_stddev_m, 0.5 * kVlp32c.range_accuracy_m);
+  EXPECT_EQ(vlp32c.range_resolution_m, kVlp32c.distance_resolution_m);
+  const auto named = [](const LidarSimulatorParams& p) {
+    try {
+      p.validate();
+    } catch (const offroad::InvalidParameter& e) {
+      EXPECT_NE(std::string(e.what()).find("unset"), std::string::npos) << e.what();
+      return e.parameter();
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(named(LidarSimulatorParams{}), "elevation_rad");
+  const std::pair<double LidarSimulatorParams::*, const char*> fields[] = {
+      {&LidarSimulatorParams::azimuth_step_deg, "azimuth_step_deg"},
+      {&LidarSimulatorParams::rotation_rate_hz, "rotation_rate_hz"},
+      {&LidarSimulatorParams::min_range_m, "min_range_m"},
+      {&LidarSimulatorParams::max_range_m, "max_range_m"},
+      {&LidarSimulatorParams::range_noise_stddev_m, "range_noise_stddev_m"},
+      {&LidarSimulatorParams::range_resolution_m, "range_resolution_m"}};
+  for (const auto& [field, name] : fields) {
+    LidarSimulatorParams p = vlp32c;
+    p.*field = offroad::sim::kUnset;
+    EXPECT_EQ(named(p), name);
+  }
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
 #include "offroad_test_data.hpp"
@@ -87,7 +88,7 @@ class ScenarioTest : public ::testing::TestWithParam<std::tuple<std::string, int
 TEST_P(ScenarioTest, FeasibleAndShapedAsSpecified) {
   const auto [name, seed] = GetParam();
   OFFROAD_PRINT_SEED(static_cast<unsigned>(seed));
-  offroad::sim::ScenarioParams params;
+  offroad::sim::ScenarioParams params = offroad::warthog_scenario_params();
   params.seed = static_cast<std::uint64_t>(seed);
   params.terrain_resolution_m = 0.2;  // the tests need no finer ground; 4x faster to build
   const Scenario s = offroad::sim::make_scenario(name, params);
@@ -163,7 +164,7 @@ INSTANTIATE_TEST_SUITE_P(AllSeeds, ScenarioTest,
 
 TEST(Scenario, LayoutIsDeterminedBySeed) {
   for (const auto name : offroad::sim::kScenarioNames) {
-    offroad::sim::ScenarioParams p;
+    offroad::sim::ScenarioParams p = offroad::warthog_scenario_params();
     p.terrain_resolution_m = 0.4;
     p.seed = 3;
     const auto a = offroad::sim::make_scenario(name, p), b = offroad::sim::make_scenario(name, p);
@@ -180,7 +181,7 @@ TEST(Scenario, LayoutIsDeterminedBySeed) {
 }
 
 TEST(Scenario, CanopyIsSeenButNotHit) {
-  offroad::sim::ScenarioParams p;
+  offroad::sim::ScenarioParams p = offroad::warthog_scenario_params();
   p.terrain_resolution_m = 0.4;
   p.tree_canopy = true;
   const auto s = offroad::sim::make_scenario("trail", p);
@@ -202,9 +203,26 @@ TEST(Scenario, UnknownNameAndBadParametersThrow) {
   } catch (const offroad::InvalidParameter& e) {
     EXPECT_EQ(e.parameter(), "scenario");
   }
-  offroad::sim::ScenarioParams p;
+  offroad::sim::ScenarioParams p = offroad::warthog_scenario_params();
   p.terrain_resolution_m = 0.0;
   EXPECT_THROW(offroad::sim::make_scenario("cones", p), offroad::InvalidParameter);
+}
+
+// The corridor depends on the vehicle and has no default: left unset it is named, for every
+// layout; the Warthog preset sets one vehicle width (two in all). A world from a DEM has no
+// layout and needs no corridor.
+TEST(Scenario, UnsetCorridorIsRejectedByName) {
+  EXPECT_EQ(offroad::warthog_scenario_params().corridor_half_width_m, kWarthog.width_m);
+  for (const auto name : offroad::sim::kScenarioNames) {
+    try {
+      offroad::sim::make_scenario(name, offroad::sim::ScenarioParams{});
+      ADD_FAILURE() << name;
+    } catch (const offroad::InvalidParameter& e) {
+      EXPECT_EQ(e.parameter(), "corridor_half_width_m") << name;
+      EXPECT_NE(std::string(e.what()).find("unset"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(offroad::sim::make_elevation_world(offroad::GridArray<float>::Zero(3, 3), 1.0));
 }
 
 }  // namespace
@@ -279,7 +297,7 @@ namespace {
 // limited vehicle through without touching anything. Returns the smallest clearance seen, or
 // -1 if the goal was not reached in time.
 double drive_route(const Scenario& s, double speed, double lookahead, double max_yaw_rate) {
-  offroad::sim::VehicleSimulatorParams p = offroad::sim::VehicleSimulatorParams{}.noiseless();
+  offroad::sim::VehicleSimulatorParams p = offroad::warthog_vehicle_simulator_params().noiseless();
   offroad::sim::VehicleSimulator vehicle(s.world, s.start, p);
   std::size_t nearest = 0;
   for (int k = 0; k < 6000; ++k) {
@@ -305,7 +323,7 @@ class ScenarioDrive : public ::testing::TestWithParam<std::tuple<std::string, in
 TEST_P(ScenarioDrive, RouteIsDrivableAtTestSpeedsWithoutCollision) {
   const auto [name, seed] = GetParam();
   OFFROAD_PRINT_SEED(static_cast<unsigned>(seed));
-  offroad::sim::ScenarioParams params;
+  offroad::sim::ScenarioParams params = offroad::warthog_scenario_params();
   params.seed = static_cast<std::uint64_t>(seed);
   params.terrain_resolution_m = 0.2;
   const Scenario s = offroad::sim::make_scenario(name, params);

@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
 #include <vector>
 
+#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/presets/warthog_vlp32c/simulator.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
 #include "offroad_test_data.hpp"
 #include "sim_test_worlds.hpp"
@@ -20,7 +24,7 @@ using offroad::sim::VehicleSimulatorParams;
 using offroad::sim::test::plane_world;
 
 VehicleSimulatorParams exact(double tau_v, double tau_w) {
-  VehicleSimulatorParams p = VehicleSimulatorParams{}.noiseless();
+  VehicleSimulatorParams p = offroad::warthog_vehicle_simulator_params().noiseless();
   p.speed_time_constant_s = tau_v;
   p.yaw_rate_time_constant_s = tau_w;
   return p;
@@ -112,7 +116,7 @@ TEST(VehicleSimulator, FollowsTheTerrainSlope) {
   up.step(2.0, 0.0, 1.0);
   EXPECT_NEAR(up.state().pose.x, 2.0 + 2.0 * std::cos(std::atan(a)), 1e-6);
   // The lidar mount follows the body.
-  const Eigen::Vector3d sensor = up.world_from_sensor().translation();
+  const Eigen::Vector3d sensor = up.world_from_sensor(offroad::hardware::kWarthogLidarMount).translation();
   const Eigen::Vector3d expected = up.world_from_base() * Eigen::Vector3d(0.30, 0.0, 1.08);
   EXPECT_NEAR((sensor - expected).norm(), 0.0, 1e-12);
 }
@@ -137,7 +141,7 @@ TEST(VehicleSimulator, CollisionWhenTheFootprintTouchesAnObstacle) {
 
 TEST(VehicleSimulator, SensorNoiseHasTheConfiguredStatisticsAndIsSeeded) {
   const TerrainWorld world = plane_world(200.0, 1.0, 0.0, 0.0, 0.0);
-  VehicleSimulatorParams p = VehicleSimulatorParams{}.noiseless();
+  VehicleSimulatorParams p = offroad::warthog_vehicle_simulator_params().noiseless();
   p.odometry_speed_stddev_mps = 0.05;
   p.imu_yaw_rate_stddev_radps = 0.01;
   p.heading_stddev_rad = 0.02;
@@ -171,9 +175,9 @@ TEST(VehicleSimulator, SensorNoiseHasTheConfiguredStatisticsAndIsSeeded) {
   EXPECT_EQ(fixes, 1000);
   EXPECT_NEAR(std::sqrt(gps2 / fixes), 0.5, 0.5 * 0.08);
 
-  // Same seed, same run; the default parameters (slip on) too.
+  // Same seed, same run; the Warthog's with the default noise and slip (slip on) too.
   for (const bool noisy : {false, true}) {
-    VehicleSimulatorParams q = noisy ? VehicleSimulatorParams{} : p;
+    VehicleSimulatorParams q = noisy ? offroad::warthog_vehicle_simulator_params() : p;
     q.seed = 5;
     VehicleSimulator a(world, Pose2d{}, q), b(world, Pose2d{}, q);
     q.seed = 6;
@@ -195,7 +199,7 @@ TEST(VehicleSimulator, SensorNoiseHasTheConfiguredStatisticsAndIsSeeded) {
 TEST(VehicleSimulator, GpsBiasIsGaussMarkovWithTheConfiguredSigmaAndCorrelationTime) {
   const TerrainWorld world = plane_world(200.0, 1.0, 0.0, 0.0, 0.0);
   for (const double white : {0.0, 0.1}) {
-    VehicleSimulatorParams p = VehicleSimulatorParams{}.noiseless();
+    VehicleSimulatorParams p = offroad::warthog_vehicle_simulator_params().noiseless();
     p.gps_bias_stddev_m = 0.3;
     p.gps_bias_correlation_time_s = 2.0;
     p.gps_position_stddev_m = white;
@@ -235,13 +239,47 @@ TEST(VehicleSimulator, ClampsCommandsAndIgnoresBadSteps) {
   vehicle.step(1.0, 0.0, std::nan(""));
   EXPECT_EQ(vehicle.state().time_s, before.time_s);
   EXPECT_EQ(vehicle.state().pose.x, before.pose.x);
-  VehicleSimulatorParams bad;
+  VehicleSimulatorParams bad = offroad::warthog_vehicle_simulator_params();
   bad.gps_rate_hz = 0.0;
   try {
     VehicleSimulator v(world, Pose2d{}, bad);
     FAIL();
   } catch (const offroad::InvalidParameter& e) {
     EXPECT_EQ(e.parameter(), "gps_rate_hz");
+  }
+}
+
+// The vehicle's geometry and limits have no default: each one left unset is named, so nobody
+// simulates a made-up robot; the Warthog preset sets them from hardware.hpp.
+TEST(VehicleSimulator, UnsetVehicleFieldsAreRejectedByName) {
+  using offroad::hardware::kWarthog;
+  const offroad::sim::VehicleSimulatorParams warthog = offroad::warthog_vehicle_simulator_params();
+  EXPECT_NO_THROW(warthog.validate());
+  EXPECT_EQ(warthog.track_width_m, kWarthog.track_width_m);
+  EXPECT_EQ(warthog.wheelbase_m, kWarthog.wheelbase_m);
+  EXPECT_EQ(warthog.footprint_radius_m, kWarthog.footprint_radius_m);
+  EXPECT_EQ(warthog.max_speed_mps, kWarthog.max_speed_mps);
+  EXPECT_EQ(warthog.max_yaw_rate_radps, kWarthog.max_yaw_rate_radps);
+  const auto named = [](const VehicleSimulatorParams& p) {
+    try {
+      p.validate();
+    } catch (const offroad::InvalidParameter& e) {
+      EXPECT_NE(std::string(e.what()).find("unset"), std::string::npos) << e.what();
+      return e.parameter();
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(named(VehicleSimulatorParams{}), "track_width_m");
+  const std::pair<double VehicleSimulatorParams::*, const char*> fields[] = {
+      {&VehicleSimulatorParams::track_width_m, "track_width_m"},
+      {&VehicleSimulatorParams::wheelbase_m, "wheelbase_m"},
+      {&VehicleSimulatorParams::footprint_radius_m, "footprint_radius_m"},
+      {&VehicleSimulatorParams::max_speed_mps, "max_speed_mps"},
+      {&VehicleSimulatorParams::max_yaw_rate_radps, "max_yaw_rate_radps"}};
+  for (const auto& [field, name] : fields) {
+    VehicleSimulatorParams p = warthog;
+    p.*field = offroad::sim::kUnset;
+    EXPECT_EQ(named(p), name);
   }
 }
 

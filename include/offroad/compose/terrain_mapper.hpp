@@ -8,9 +8,8 @@
 /// with every buffer sized at construction, so update() allocates nothing. The layers it
 /// publishes are dense, vehicle-centred arrays (element (iy, ix)) placed by geometry().
 ///
-/// Placement in the data flow: TerrainMapper is the composition of grid/, mapping/, filters/ and
-/// costmap/ (design.md lists it in mapping/), so it is the one mapping/ header that includes
-/// costmap/.
+/// Placement in the data flow: TerrainMapper composes grid/, mapping/, filters/ and costmap/, so it
+/// lives in compose/, the layer allowed to include them all (docs/architecture.md).
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -23,13 +22,13 @@
 #include <utility>
 #include <vector>
 
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/core/bit_select.hpp"
 #include "offroad/filters/gradient.hpp"
 #include "offroad/filters/normalized_convolution.hpp"
 #include "offroad/filters/rise_edges.hpp"
@@ -67,10 +66,9 @@ struct TerrainMapperParams {
   /// replaces the newest scan of the ring instead of pushing (CircularMapBuffer::replace_newest):
   /// the ring then spans at least (n - 1) times this distance of travel. Why: at walking speed n
   /// scans cover less ground than the lidar's blind zone around the vehicle, and the foot of a
-  /// rock seen on the way in would leave the window while the vehicle stands next to it (found by
-  /// offroad_soak: a contact at 0.27 m/s with a cell the map no longer held). 0: every scan is
-  /// pushed (the paper). The price: older scans stay placed with older pose estimates
-  /// (docs/terrain_mapper.md).
+  /// rock seen on the way in would leave the window while the vehicle stands next to it. 0: every
+  /// scan is pushed (the paper). The price: older scans stay placed with older pose estimates
+  /// (docs/terrain_mapper.md, "Which scans the ring keeps").
   double min_push_distance_m = 0.0;
   /// At most this many scans in a row replace the newest; the next is pushed however little the
   /// sensor moved, so that a standing vehicle's ring still ages (a pedestrian who walked away
@@ -82,8 +80,8 @@ struct TerrainMapperParams {
   /// map's ROI leaves it. Why: the lidar does not see the ground within about 2.3 m of the
   /// vehicle, so a standing or creeping vehicle's new scans leave the near flank of a rock it
   /// stopped for unobserved; the fill then interpolates it smoothly and the rock stops being
-  /// lethal (found by offroad_soak: contacts with a 0.57 m rock beside a stopped vehicle,
-  /// docs/robustness.md). A remembered cell is given an infinite step height, which DefaultCost
+  /// lethal (docs/terrain_mapper.md, "A lethal cell is kept while nobody looks"). A remembered
+  /// cell is given an infinite step height, which DefaultCost
   /// (and any cost function that forbids a step above some height) makes lethal; it must lie in
   /// the cost map's composed region, which holds the cells around the sensor. 0: off (the paper).
   double lethal_memory_radius_m = 0.0;

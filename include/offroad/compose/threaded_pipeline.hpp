@@ -45,6 +45,10 @@
 #include <utility>
 #include <vector>
 
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/pipeline_core.hpp"
+#include "offroad/compose/pipeline_params.hpp"
+#include "offroad/compose/triple_buffer.hpp"
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
@@ -52,8 +56,6 @@
 #include "offroad/core/point_access.hpp"
 #include "offroad/core/pose2.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
-#include "offroad/compose/pipeline.hpp"
-#include "offroad/compose/triple_buffer.hpp"
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad/planning/pure_pursuit.hpp"
 
@@ -65,21 +67,22 @@ struct PipelineSnapshot {
   std::uint64_t sequence = 0;
   /// Scans mapped into `costs` since construction (the mapper's update count).
   std::uint64_t map_sequence = 0;
-  /// map_sequence of the map that `path` was planned on (== map_sequence when `planned`).
+  /// map_sequence of the map A* last ran on for `path` (== map_sequence when `planned`).
   std::uint64_t path_map_sequence = 0;
   bool has_map = false;
-  bool mapped = false;   ///< this snapshot's map holds a scan the previous snapshot did not
-  bool planned = false;  ///< A* ran on this snapshot's map
-  bool has_path = false;
+  bool mapped = false;           ///< this snapshot's map holds a scan the previous snapshot did not
+  bool planned = false;          ///< A* ran on this snapshot's map
   double scan_time_s = 0.0;      ///< time of the newest scan in the map
   Pose2d scan_pose;              ///< pose the newest scan was placed with (and A* started from), map frame
   Pose2d scan_world_from_local;  ///< world_from_local at that scan (PipelineMapFrame)
   /// Copy of the mapper's cost_view() after the newest scan.
   GridGeometry geometry;
   GridArray<float> costs;
-  /// The path the control side follows (points after the hysteresis, as Pipeline::path()).
-  AStarResult path;
+  /// The plan the control side follows (as Pipeline::path()), the first plan for the goal, and
+  /// the newest search (taken or not).
+  PipelinePath path;
   std::vector<Eigen::Vector2d> first_path;
+  PipelineSearchStats last_search;
   /// set_goal() / clear() generation this snapshot was made for.
   std::uint64_t goal_version = 0;
   std::uint64_t clear_version = 0;
@@ -106,39 +109,28 @@ struct ThreadedPipelineStats {
 };
 
 /// The composed pipeline with mapping + A* on a thread of its own (see the file comment). Same
-/// Mapper requirements and the same calls as Pipeline, plus wait_for_mapping() and snapshot().
+/// Mapper requirements, the same calls and the same read-back as Pipeline (PipelineCore), plus
+/// wait_for_mapping(), snapshot() and stats().
 template <typename Mapper, int N = 90>
-class ThreadedPipeline {
+class ThreadedPipeline : public PipelineCore<Mapper, N> {
+  using Core = PipelineCore<Mapper, N>;
+
  public:
-  using Tracker = DiffDriveTracker<double, N>;
   /// Points per scan slot reserved at construction (a VLP-32C revolution is ~57,600; an
   /// OS1-128's 131,072). A larger scan grows its slot once.
   static constexpr std::size_t kReservedScanPoints = std::size_t{1} << 17;
 
   explicit ThreadedPipeline(const PipelineParams& params = PipelineParams(), Mapper mapper = Mapper())
-      : params_(checked(params)),
-        mapper_(std::move(mapper)),
-        planner_(params_, mapper_.cost_view()),
-        follower_(params_),
-        fusion_(params_.fusion),
-        frames_(params_.map_frame),
-        scans_(&ThreadedPipeline::scan_slot),
-        snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
-    start();
-  }
+      : ThreadedPipeline(params, std::in_place, std::move(mapper)) {}
 
   /// Builds the mapper in place from `mapper_args` (for mappers that are not movable).
   template <typename... MapperArgs>
   ThreadedPipeline(const PipelineParams& params, std::in_place_t, MapperArgs&&... mapper_args)
-      : params_(checked(params)),
-        mapper_(std::forward<MapperArgs>(mapper_args)...),
-        planner_(params_, mapper_.cost_view()),
-        follower_(params_),
-        fusion_(params_.fusion),
-        frames_(params_.map_frame),
+      : Core(params, std::in_place, std::forward<MapperArgs>(mapper_args)...),
         scans_(&ThreadedPipeline::scan_slot),
-        snapshots_([this] { return empty_snapshot(params_, mapper_); }) {
-    start();
+        snapshots_([this] { return empty_snapshot(this->params_, this->mapper_); }) {
+    show_snapshot_plans();
+    worker_ = std::thread([this] { run(); });
   }
 
   ThreadedPipeline(const ThreadedPipeline&) = delete;
@@ -154,21 +146,15 @@ class ThreadedPipeline {
     if (worker_.joinable()) worker_.join();
   }
 
-  const PipelineParams& params() const { return params_; }
-  /// The EKF, on the caller's thread only (see the file comment).
-  PlanarFusion& fusion() { return fusion_; }
-  const PlanarFusion& fusion() const { return fusion_; }
-  const ArcSegmentSampler& sampler() const { return follower_.sampler(); }
-  const Tracker& tracker() const { return follower_.tracker(); }
   /// The mapping thread's mapper: touch it only while the thread is idle, i.e. after
   /// wait_for_mapping() and before the next add_scan(), set_goal() or clear().
   Mapper& mapper() {
     OFFROAD_ASSERT(mapping_idle(), "mapper() while the mapping thread works");
-    return mapper_;
+    return this->mapper_;
   }
   const Mapper& mapper() const {
     OFFROAD_ASSERT(mapping_idle(), "mapper() while the mapping thread works");
-    return mapper_;
+    return this->mapper_;
   }
 
   /// When step() takes a newer snapshot (default kLatest).
@@ -179,8 +165,7 @@ class ThreadedPipeline {
   /// plan on its current map. Until a snapshot planned for this goal arrives, step() returns
   /// kWaitingForMap with a zero command.
   void set_goal(const Eigen::Vector2d& goal_xy) {
-    require(goal_xy.allFinite(), "goal_xy", "must be finite");
-    goal_ = goal_xy;
+    this->store_goal(goal_xy);
     ++goal_version_;
     {
       const std::lock_guard<std::mutex> lock(mutex_);
@@ -190,7 +175,6 @@ class ThreadedPipeline {
     }
     work_cv_.notify_one();
   }
-  const std::optional<Eigen::Vector2d>& goal() const { return goal_; }
 
   /// One scan (points in the sensor frame at time t_s): placed with the EKF's pose at t_s, as in
   /// Pipeline::add_scan(), then copied and handed to the mapping thread; returns at once. A scan
@@ -200,19 +184,13 @@ class ThreadedPipeline {
   template <typename Points>
   bool add_scan(double t_s, const Points& points, double base_z_m = 0.0) {
     rethrow_mapping_error();
-    if (!fusion_.initialized() || !std::isfinite(t_s) || t_s + kTimeEps < next_map_t_) {
-      ++counters_.scans_skipped;
-      return false;
-    }
-    next_map_t_ = detail::pipeline_advance(next_map_t_, t_s, 1.0 / params_.mapping_rate_hz);
+    detail::PipelineScanPlacement at;
+    if (!this->place_scan(t_s, base_z_m, at)) return false;
     ScanSlot& slot = scans_.back();
     slot.t_s = t_s;
-    const detail::PipelinePose at = frames_.at(fusion_, t_s);
-    slot.pose = at.local;
-    slot.world_from_local = at.world_from_local;
-    const Eigen::Isometry3d world_from_base =
-        PlanarFusion::pose3(slot.pose.x, slot.pose.y, base_z_m, fusion_.roll(), fusion_.pitch(), slot.pose.yaw);
-    slot.world_from_sensor = (world_from_base * params_.base_from_sensor).template cast<float>();
+    slot.pose = at.pose.local;
+    slot.world_from_local = at.pose.world_from_local;
+    slot.world_from_sensor = at.world_from_sensor;
     slot.clear_version = clear_version_;
     slot.points.clear();
     for_each_point(points, [&slot](float x, float y, float z) { slot.points.emplace_back(x, y, z); });
@@ -244,22 +222,14 @@ class ThreadedPipeline {
     if (policy_ == SnapshotPolicy::kLatest) take_snapshot();
     const PipelineSnapshot& s = snapshots_.front();
     PipelineCommand cmd;
-    if (!goal_) return follower_.stop(cmd, PipelineStatus::kNoGoal);
-    if (!s.has_map || s.clear_version != clear_version_ || !fusion_.initialized() || !std::isfinite(t_s)) {
-      return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
-    }
-    now_ = frames_.at(fusion_, t_s);
-    local_goal_ = now_.to_local(*goal_);
-    if (now_.within(*goal_, params_.goal_tolerance_m)) return follower_.stop(cmd, PipelineStatus::kArrived);
+    if (!this->begin_step(cmd, t_s, s.has_map && s.clear_version == clear_version_)) return cmd;
     if (s.counters.plans > plans_reported_) {
       plans_reported_ = s.counters.plans;
       cmd.planned = true;
     }
     // A path planned for an older goal is not followed.
-    if (s.goal_version != goal_version_) return follower_.stop(cmd, PipelineStatus::kWaitingForMap);
-    if (!s.has_path) return follower_.stop(cmd, PipelineStatus::kStopped);
-    return follower_.follow(cmd, s.cost_view(), PathView(s.path.points), now_.local, local_goal_, t_s, counters_,
-                            times_);
+    if (s.goal_version != goal_version_) return this->stop(cmd, PipelineStatus::kWaitingForMap);
+    return this->follow(cmd, s.cost_view(), s.path, t_s);
   }
 
   /// Forgets the map, the path and the reference (the goal and the EKF stay). The control side
@@ -267,8 +237,7 @@ class ThreadedPipeline {
   /// next scan. Scans handed in before clear() are discarded.
   void clear() {
     ++clear_version_;
-    follower_.clear();
-    frames_.reset();
+    this->clear_control();
     {
       const std::lock_guard<std::mutex> lock(mutex_);
       request_.clear_version = clear_version_;
@@ -277,34 +246,13 @@ class ThreadedPipeline {
     work_cv_.notify_one();
   }
 
-  // ---- what the last cycles did (caller's thread; from the snapshot in use) --------------------
-  /// The snapshot step() uses (valid until the next step() / wait_for_mapping()).
+  /// The snapshot step() uses (valid until the next step() / wait_for_mapping()); path() and
+  /// telemetry() read its plans, and telemetry().times.map_ms / plan_ms and the mapping side's
+  /// counters (scans_mapped, plans, ...) are as of it.
   const PipelineSnapshot& snapshot() const { return snapshots_.front(); }
-  /// Pose estimate used by the last step(), in the map's frame; the world estimate, the
-  /// transform between them and the goal in the map's frame at that step (see Pipeline::pose()).
-  const Pose2d& pose() const { return now_.local; }
-  const Pose2d& world_pose() const { return now_.world; }
-  const Pose2d& world_from_local() const { return now_.world_from_local; }
-  const Eigen::Vector2d& local_goal() const { return local_goal_; }
-  /// The snapshot's A* result (see Pipeline::path()).
-  const AStarResult& path() const { return snapshots_.front().path; }
-  bool has_path() const { return snapshots_.front().has_path; }
-  const std::vector<Eigen::Vector2d>& first_path() const { return snapshots_.front().first_path; }
-  const ArcSamplerResult& sampler_result() const { return follower_.sampler_result(); }
-  bool has_sampler_result() const { return follower_.has_sampler_result(); }
-  const std::vector<Pose2d>& reference() const { return follower_.reference(); }
-  bool reference_valid() const { return follower_.reference_valid(); }
-  double reference_start_s() const { return follower_.reference_start_s(); }
-  /// map_ms and plan_ms of the snapshot in use, sample_ms and control_ms of the caller's thread.
-  const PipelineStageTimes& times() const { return times_; }
-  /// The caller's counters with the mapping side's (scans_mapped, plans, ...) as of the snapshot.
-  const PipelineCounters& counters() const { return counters_; }
   const ThreadedPipelineStats& stats() const { return stats_; }
 
  private:
-  using Clock = detail::PipelineClock;
-  static constexpr double kTimeEps = detail::kPipelineTimeEps;
-
   struct ScanSlot {
     double t_s = 0.0;
     Pose2d pose;  ///< map frame
@@ -319,11 +267,22 @@ class ThreadedPipeline {
     std::uint64_t goal_version = 0;
     std::uint64_t clear_version = 0;
   };
+  /// Everything the mapping thread alone reads and writes (besides the core's mapper and planner).
+  struct WorkerState {
+    detail::PipelineMappingSide mapping;
+    std::optional<Eigen::Vector2d> goal;  ///< world frame, of goal_version
+    std::uint64_t goal_version = 0;
+    std::uint64_t clear_version = 0;  ///< of the mapper's content
+    /// The newest scan mapped: its time, its pose (map frame; A* starts there) and its frame.
+    double scan_t_s = 0.0;
+    Pose2d scan_pose;
+    Pose2d scan_world_from_local;
+    std::uint64_t path_map_sequence = 0;  ///< map_sequence at the last A* run
+    std::uint64_t published = 0;          ///< snapshots published
+    PipelineCounters counters;            ///< the mapping side's (merged into the caller's)
+    PipelineStageTimes times;             ///< map_ms, plan_ms
+  };
 
-  static const PipelineParams& checked(const PipelineParams& p) {
-    p.validate();
-    return p;
-  }
   static ScanSlot scan_slot() {
     ScanSlot s;
     s.points.reserve(kReservedScanPoints);
@@ -336,13 +295,9 @@ class ThreadedPipeline {
     s.costs.resize(c.height(), c.width());
     s.costs.setZero();
     const std::size_t longest = detail::PipelinePlanner::longest_path(params, c);  // as the planner's buffers
-    for (auto* v : {&s.path.points, &s.path.shortcut, &s.first_path}) v->reserve(longest);
-    s.path.cells.reserve(longest);
+    detail::PipelinePlanner::reserve(s.path.result, params, longest);
+    s.first_path.reserve(longest);
     return s;
-  }
-
-  void start() {
-    worker_ = std::thread([this] { run(); });
   }
 
   bool mapping_idle() const {
@@ -360,21 +315,28 @@ class ThreadedPipeline {
     std::rethrow_exception(e);
   }
 
+  void show_snapshot_plans() {
+    const PipelineSnapshot& s = snapshots_.front();
+    this->show_plans(s.path, s.first_path, s.last_search);
+  }
+
   /// Caller's thread: the newest snapshot becomes front(); merges its counters and times.
   void take_snapshot() {
     if (!snapshots_.acquire()) return;
+    show_snapshot_plans();
     const PipelineSnapshot& s = snapshots_.front();
     if (s.sequence > last_sequence_ + 1) stats_.snapshots_skipped += s.sequence - last_sequence_ - 1;
     last_sequence_ = s.sequence;
     ++stats_.snapshots_taken;
-    counters_.scans_mapped = s.counters.scans_mapped;
-    counters_.scans_without_data = s.counters.scans_without_data;
-    counters_.plans = s.counters.plans;
-    counters_.replans_on_demand = s.counters.replans_on_demand;
-    counters_.plans_budget_exhausted = s.counters.plans_budget_exhausted;
-    counters_.plans_kept = s.counters.plans_kept;
-    times_.map_ms = s.times.map_ms;
-    times_.plan_ms = s.times.plan_ms;
+    PipelineCounters& k = this->counters_;
+    k.scans_mapped = s.counters.scans_mapped;
+    k.scans_without_data = s.counters.scans_without_data;
+    k.plans = s.counters.plans;
+    k.replans_on_demand = s.counters.replans_on_demand;
+    k.plans_budget_exhausted = s.counters.plans_budget_exhausted;
+    k.plans_kept = s.counters.plans_kept;
+    this->times_.map_ms = s.times.map_ms;
+    this->times_.plan_ms = s.times.plan_ms;
   }
 
   // ---- the mapping thread ------------------------------------------------------------------------
@@ -403,122 +365,91 @@ class ThreadedPipeline {
   }
 
   /// Everything new since the last call: clear, goal, the newest scan; then A* when due, then a
-  /// snapshot. Mapping thread only: touches mapper_, planner_ and the m_* members.
+  /// snapshot. Mapping thread only.
   void work(const Request& request) {
-    bool cleared = false;
-    if (request.clear_version != m_clear_version_) {
-      m_clear_version_ = request.clear_version;
-      mapper_.clear();
-      m_has_map_ = false;
-      planner_.forget_path();
-      m_replan_requested_ = true;
-      cleared = true;
-    }
-    if (request.goal_version != m_goal_version_) {
-      m_goal_version_ = request.goal_version;
-      m_goal_ = request.goal;
-      planner_.reset_first_path();
-      m_replan_requested_ = true;  // planned below when there is a map, else on the first scan
-    }
-    bool mapped = false;
-    if (scans_.acquire() && scans_.front().clear_version == m_clear_version_) {
-      const ScanSlot& scan = scans_.front();
-      const auto t0 = Clock::now();
-      const bool updated = detail::pipeline_map_scan(mapper_, scan.points, scan.world_from_sensor);
-      m_has_map_ = m_has_map_ || updated;  // as in Pipeline::add_scan
-      ++m_map_sequence_;
-      ++m_counters_.scans_mapped;
-      if (!updated) ++m_counters_.scans_without_data;
-      m_scan_t_ = scan.t_s;
-      m_scan_pose_ = scan.pose;
-      m_scan_world_from_local_ = scan.world_from_local;
-      if (planner_.has_path() && planner_.invalidated(mapper_.cost_view(), m_scan_pose_)) {
-        m_replan_requested_ = true;
-        m_replan_on_demand_ = true;
-      }
-      m_times_.map_ms = detail::pipeline_ms_since(t0);
-      mapped = true;
-    }
+    const bool cleared = apply_requests(request);
+    const bool mapped = map_newest_scan();
     bool planned = false;
-    if (m_has_map_ && m_goal_ && (m_replan_requested_ || (mapped && m_scan_t_ + kTimeEps >= m_next_plan_t_))) {
-      const auto t0 = Clock::now();
-      m_next_plan_t_ = detail::pipeline_advance(m_next_plan_t_, m_scan_t_, 1.0 / params_.astar_rate_hz);
-      const bool on_demand = m_replan_on_demand_;
-      if (on_demand) ++m_counters_.replans_on_demand;
-      m_replan_requested_ = false;
-      m_replan_on_demand_ = false;
-      // The world goal in the map's frame as of the newest scan.
-      const Eigen::Vector2d goal = transform_point(inverse(m_scan_world_from_local_), *m_goal_);
-      planner_.plan(mapper_.cost_view(), m_scan_pose_, goal, on_demand, m_counters_);
-      m_path_map_sequence_ = m_map_sequence_;
-      m_times_.plan_ms = detail::pipeline_ms_since(t0);
+    WorkerState& w = worker_state_;
+    // A* on the scan clock: when asked, or when a new scan finds its astar_rate_hz grid due.
+    if (w.mapping.has_map && w.goal &&
+        (w.mapping.replan.requested || (mapped && w.mapping.replan.grid_due(w.scan_t_s)))) {
+      this->plan(w.scan_pose, *w.goal, w.scan_world_from_local, w.scan_t_s, w.mapping, w.counters, w.times);
+      w.path_map_sequence = w.mapping.map_sequence;
       planned = true;
     }
     if (mapped || planned || cleared) publish(mapped, planned);
   }
 
+  /// A new clear() and a new goal; returns whether the map was cleared. A new goal is planned in
+  /// work() when there is a map, else on the first scan.
+  bool apply_requests(const Request& request) {
+    WorkerState& w = worker_state_;
+    bool cleared = false;
+    if (request.clear_version != w.clear_version) {
+      w.clear_version = request.clear_version;
+      this->clear_map(w.mapping);
+      cleared = true;
+    }
+    if (request.goal_version != w.goal_version) {
+      w.goal_version = request.goal_version;
+      w.goal = request.goal;
+      this->plan_for_new_goal(w.mapping);
+    }
+    return cleared;
+  }
+
+  /// Maps the newest scan handed over, unless a clear() came after it; returns whether it did.
+  bool map_newest_scan() {
+    WorkerState& w = worker_state_;
+    if (!scans_.acquire() || scans_.front().clear_version != w.clear_version) return false;
+    const ScanSlot& scan = scans_.front();
+    const auto t0 = detail::PipelineClock::now();
+    // The path is checked after every scan, with data or without: the window moves with the pose.
+    this->map_scan(scan.points, scan.world_from_sensor, scan.pose, true, w.mapping, w.counters);
+    w.scan_t_s = scan.t_s;
+    w.scan_pose = scan.pose;
+    w.scan_world_from_local = scan.world_from_local;
+    w.times.map_ms = detail::pipeline_ms_since(t0);
+    return true;
+  }
+
+  /// Writes the mapping side's state into the back snapshot and publishes it.
   void publish(bool mapped, bool planned) {
+    WorkerState& w = worker_state_;
     PipelineSnapshot& b = snapshots_.back();  // an older snapshot: every field is rewritten
-    b.sequence = ++m_published_;
-    b.map_sequence = m_map_sequence_;
-    b.path_map_sequence = m_path_map_sequence_;
-    b.has_map = m_has_map_;
+    b.sequence = ++w.published;
+    b.map_sequence = w.mapping.map_sequence;
+    b.path_map_sequence = w.path_map_sequence;
+    b.has_map = w.mapping.has_map;
     b.mapped = mapped;
     b.planned = planned;
-    b.has_path = planner_.has_path();
-    b.scan_time_s = m_scan_t_;
-    b.scan_pose = m_scan_pose_;
-    b.scan_world_from_local = m_scan_world_from_local_;
-    const CostView c = mapper_.cost_view();
+    b.scan_time_s = w.scan_t_s;
+    b.scan_pose = w.scan_pose;
+    b.scan_world_from_local = w.scan_world_from_local;
+    const CostView c = this->mapper_.cost_view();
     b.geometry = c.geometry();
     if (b.costs.rows() != c.height() || b.costs.cols() != c.width()) b.costs.resize(c.height(), c.width());
     for (int iy = 0; iy < c.height(); ++iy) std::copy(c.row(iy), c.row(iy) + c.width(), &b.costs(iy, 0));
-    b.path = planner_.result();  // vector copy-assignment reuses the slot's capacity
-    b.first_path = planner_.first_path();
-    b.goal_version = m_goal_version_;
-    b.clear_version = m_clear_version_;
-    b.counters = m_counters_;
-    b.times = m_times_;
+    b.path = this->planner_.path();  // vector copy-assignment reuses the slot's capacity
+    b.first_path = this->planner_.first_path();
+    b.last_search = this->planner_.last_search();
+    b.goal_version = w.goal_version;
+    b.clear_version = w.clear_version;
+    b.counters = w.counters;
+    b.times = w.times;
     snapshots_.publish();
   }
 
-  // ---- shared setup (immutable after construction) ----
-  PipelineParams params_;
+  // ---- mapping thread only (with the core's mapper and planner) ----
+  WorkerState worker_state_;
 
-  // ---- mapping thread only ----
-  Mapper mapper_;
-  detail::PipelinePlanner planner_;
-  std::optional<Eigen::Vector2d> m_goal_;
-  Pose2d m_scan_pose_;
-  Pose2d m_scan_world_from_local_;
-  double m_scan_t_ = 0.0;
-  double m_next_plan_t_ = -std::numeric_limits<double>::infinity();
-  std::uint64_t m_goal_version_ = 0;
-  std::uint64_t m_clear_version_ = 0;
-  std::uint64_t m_map_sequence_ = 0;
-  std::uint64_t m_path_map_sequence_ = 0;
-  std::uint64_t m_published_ = 0;
-  bool m_has_map_ = false;
-  bool m_replan_requested_ = true;
-  bool m_replan_on_demand_ = false;
-  PipelineCounters m_counters_;
-  PipelineStageTimes m_times_;
-
-  // ---- caller's thread only ----
-  detail::PipelineFollower<N> follower_;
-  PlanarFusion fusion_;
-  detail::PipelineFrames frames_;
+  // ---- caller's thread only (with the core's follower, EKF, frames, counters) ----
   SnapshotPolicy policy_ = SnapshotPolicy::kLatest;
-  std::optional<Eigen::Vector2d> goal_;
   std::uint64_t goal_version_ = 0;
   std::uint64_t clear_version_ = 0;
-  std::uint64_t plans_reported_ = 0;
-  std::uint64_t last_sequence_ = 0;
-  detail::PipelinePose now_;  // the last step()'s pose in both frames
-  Eigen::Vector2d local_goal_ = Eigen::Vector2d::Zero();
-  double next_map_t_ = -std::numeric_limits<double>::infinity();
-  PipelineStageTimes times_;
-  PipelineCounters counters_;
+  std::uint64_t plans_reported_ = 0;  ///< plans counted in the snapshot last reported as `planned`
+  std::uint64_t last_sequence_ = 0;   ///< sequence of the snapshot taken last
   ThreadedPipelineStats stats_;
 
   // ---- hand-over (each buffer: the caller and the mapping thread on opposite ends) ----

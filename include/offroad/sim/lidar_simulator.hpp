@@ -1,8 +1,9 @@
 #pragma once
 /// \file
-/// A spinning multi-beam lidar ray-cast into a TerrainWorld: by default the Velodyne VLP-32C with
-/// its 32 calibrated beam angles and azimuth offsets, 0.2 deg steps (1800 firings x 32 = 57,600
-/// rays per revolution), Gaussian range noise and the sensor's 4 mm range quantum.
+/// A spinning multi-beam lidar ray-cast into a TerrainWorld: any number of beams at given
+/// elevations and azimuth offsets, fired every azimuth step, with Gaussian range noise and a range
+/// quantum. The sensor is a parameter without defaults (vlp32c_lidar_simulator_params() in
+/// presets/warthog_vlp32c/simulator.hpp is the Velodyne VLP-32C).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -14,43 +15,50 @@
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
-#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
+#include "offroad/sim/unset_parameter.hpp"
 
 namespace offroad::sim {
 
-/// Parameters of LidarSimulator; the defaults are the VLP-32C of presets/warthog_vlp32c/hardware.hpp.
+/// Parameters of LidarSimulator. The sensor's fields have no default (empty beams, kUnset
+/// numbers): validate() names the first one left unset. vlp32c_lidar_simulator_params() fills them
+/// for the VLP-32C.
 struct LidarSimulatorParams {
   /// Vertical angle of each beam (radians, up positive), in firing order.
-  std::vector<double> elevation_rad{hardware::kVlp32c.elevation_rad.begin(), hardware::kVlp32c.elevation_rad.end()};
+  std::vector<double> elevation_rad;
   /// Azimuth offset of each beam, added to the sweep angle (radians, counter-clockwise).
-  std::vector<double> azimuth_offset_rad{hardware::kVlp32c.azimuth_offset_rad.begin(),
-                                         hardware::kVlp32c.azimuth_offset_rad.end()};
+  std::vector<double> azimuth_offset_rad;
   /// Sweep step between firings; 360 / azimuth_step_deg firings per revolution.
-  double azimuth_step_deg = hardware::kVlp32c.azimuth_step_deg;
-  double rotation_rate_hz = hardware::kVlp32c.rotation_rate_hz;
-  double min_range_m = hardware::kVlp32c.min_range_m;
-  double max_range_m = hardware::kVlp32c.max_range_m;
-  /// Standard deviation of the Gaussian range noise (datasheet +/- 3 cm read as 2 sigma).
-  double range_noise_stddev_m = 0.5 * hardware::kVlp32c.range_accuracy_m;
+  double azimuth_step_deg = kUnset;
+  double rotation_rate_hz = kUnset;
+  double min_range_m = kUnset;
+  double max_range_m = kUnset;
+  /// Standard deviation of the Gaussian range noise (0: noiseless).
+  double range_noise_stddev_m = kUnset;
   /// Ranges are rounded to multiples of this (0: no quantisation).
-  double range_resolution_m = hardware::kVlp32c.distance_resolution_m;
+  double range_resolution_m = kUnset;
   std::uint64_t seed = 1;
 
   void validate() const {
-    require(!elevation_rad.empty(), "elevation_rad", "needs at least one beam");
+    require(!elevation_rad.empty(), "elevation_rad", "is unset: needs at least one beam");
     require(azimuth_offset_rad.size() == elevation_rad.size(), "azimuth_offset_rad",
             "needs one offset per beam (same size as elevation_rad)");
     for (double e : elevation_rad) {
       require(std::isfinite(e) && std::abs(e) < 0.5 * kPi<double>, "elevation_rad", "must be in (-pi/2, pi/2)");
     }
     for (double a : azimuth_offset_rad) require(std::isfinite(a), "azimuth_offset_rad", "must be finite");
+    require_set(azimuth_step_deg, "azimuth_step_deg");
     require(azimuth_step_deg > 0.0 && azimuth_step_deg <= 90.0, "azimuth_step_deg", "must be in (0, 90]");
+    require_set(rotation_rate_hz, "rotation_rate_hz");
     require(rotation_rate_hz > 0.0 && std::isfinite(rotation_rate_hz), "rotation_rate_hz", "must be > 0");
+    require_set(min_range_m, "min_range_m");
     require(min_range_m >= 0.0, "min_range_m", "must be >= 0");
+    require_set(max_range_m, "max_range_m");
     require(max_range_m > min_range_m && std::isfinite(max_range_m), "max_range_m", "must be finite and > min_range_m");
+    require_set(range_noise_stddev_m, "range_noise_stddev_m");
     require(range_noise_stddev_m >= 0.0 && std::isfinite(range_noise_stddev_m), "range_noise_stddev_m", "must be >= 0");
+    require_set(range_resolution_m, "range_resolution_m");
     require(range_resolution_m >= 0.0 && std::isfinite(range_resolution_m), "range_resolution_m", "must be >= 0");
   }
 };
@@ -69,7 +77,7 @@ struct LidarScanStats {
 /// Ray-casting lidar. Not thread-safe (it owns its noise generator); use one per thread.
 class LidarSimulator {
  public:
-  explicit LidarSimulator(const LidarSimulatorParams& params = {}) : params_(params), rng_(params.seed) {
+  explicit LidarSimulator(const LidarSimulatorParams& params) : params_(params), rng_(params.seed) {
     params_.validate();
     columns_ = static_cast<int>(std::lround(360.0 / params_.azimuth_step_deg));
     require(columns_ >= 1, "azimuth_step_deg", "gives no firing per revolution");

@@ -8,7 +8,9 @@
 ///
 /// Feasibility by construction: every layout first draws a route (a polyline from start to
 /// goal), then rejects every obstacle whose footprint comes within `corridor_half_width_m` of it,
-/// so a corridor two vehicle widths wide stays clear (checked independently in the tests).
+/// so a corridor that wide either side of the route stays clear (checked independently in the
+/// tests). The corridor depends on the vehicle and has no default (warthog_scenario_params() in
+/// presets/warthog_vlp32c/simulator.hpp: two Warthog widths).
 
 #include <Eigen/Core>
 #include <array>
@@ -22,11 +24,11 @@
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/sim/height_field.hpp"
 #include "offroad/sim/obstacle.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
+#include "offroad/sim/unset_parameter.hpp"
 
 namespace offroad::sim {
 
@@ -35,15 +37,21 @@ struct ScenarioParams {
   std::uint64_t seed = 1;
   /// Spacing of the height samples.
   double terrain_resolution_m = 0.1;
-  /// Half-width of the guaranteed clear corridor: the vehicle's width, so the corridor is two
-  /// widths wide.
-  double corridor_half_width_m = hardware::kWarthog.width_m;
+  /// Half-width of the guaranteed clear corridor around the route (e.g. the vehicle's width, for a
+  /// corridor two widths wide). No default (kUnset): it depends on the vehicle.
+  double corridor_half_width_m = kUnset;
   /// Trees get a canopy (an ellipsoid above 3 m that the lidar sees but the vehicle passes under).
   bool tree_canopy = false;
 
-  void validate() const {
+  /// The fields the ground needs (make_elevation_world() builds no layout, so needs no corridor).
+  void validate_terrain() const {
     require(terrain_resolution_m >= 0.02 && terrain_resolution_m <= 2.0, "terrain_resolution_m",
             "must be in [0.02, 2] m");
+  }
+  /// Every field, as the scenario factories need them.
+  void validate() const {
+    validate_terrain();
+    require_set(corridor_half_width_m, "corridor_half_width_m");
     require(corridor_half_width_m > 0.0 && corridor_half_width_m < 10.0, "corridor_half_width_m",
             "must be in (0, 10) m");
   }
@@ -181,7 +189,7 @@ inline std::vector<Eigen::Vector2d> densify(const std::vector<Eigen::Vector2d>& 
 
 /// `cones`: a nearly flat field, start at the origin facing +x, goal 40 m ahead; two or three
 /// cones on the straight line and a dozen scattered around it.
-inline Scenario make_cones_scenario(const ScenarioParams& params = {}) {
+inline Scenario make_cones_scenario(const ScenarioParams& params) {
   params.validate();
   SimRandom rng(params.seed * 0x2545f4914f6cdd1dULL + 11);
   HeightFieldParams field;
@@ -204,7 +212,7 @@ inline Scenario make_cones_scenario(const ScenarioParams& params = {}) {
 
 /// `trail`: a winding trail about 50 m long (a sine of 2.5-4 m amplitude, 28-36 m wavelength), its edges lined with
 /// two rows of brush and trees, sparse trees beyond, gentle hills.
-inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
+inline Scenario make_trail_scenario(const ScenarioParams& params) {
   params.validate();
   SimRandom rng(params.seed * 0x2545f4914f6cdd1dULL + 23);
   HeightFieldParams field;
@@ -257,11 +265,11 @@ inline Scenario make_trail_scenario(const ScenarioParams& params = {}) {
 }
 
 /// `forest`: dense trunks (about one per 6 m^2 over 40 x 60 m, gaps mostly narrower than the
-/// Warthog) between start and goal (40 m). The clear route zig-zags +/- 2-3 m every 10 m in a
-/// corridor 2 x (1.38 + 0.5..0.7) m wide; trees stand on the straight line wherever the corridor
-/// allows and at the inside of every bend, so a controller that cuts corners (pure pursuit with
-/// the paper's 13.5 m lookahead) hits them.
-inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
+/// Warthog) between start and goal (40 m). The clear route zig-zags +/- 2-3 m every 10 m in a corridor
+/// 2 x (corridor_half_width_m + 0.5..0.7) m wide; trees stand on the straight line wherever the
+/// corridor allows and at the inside of every bend, so a controller that cuts corners (pure
+/// pursuit with a 13.5 m lookahead) hits them.
+inline Scenario make_forest_scenario(const ScenarioParams& params) {
   params.validate();
   SimRandom rng(params.seed * 0x2545f4914f6cdd1dULL + 37);
   HeightFieldParams field;
@@ -310,7 +318,7 @@ inline Scenario make_forest_scenario(const ScenarioParams& params = {}) {
 /// `hills`: rolling ground with a steep mound (3.5 m high, sigma 3.5 m: 31 deg at its flank) on
 /// the straight line to the goal (40 m) and a few smaller ones; the route passes 11 m beside it.
 /// Scattered rocks and trees keep the lidar busy.
-inline Scenario make_hills_scenario(const ScenarioParams& params = {}) {
+inline Scenario make_hills_scenario(const ScenarioParams& params) {
   params.validate();
   SimRandom rng(params.seed * 0x2545f4914f6cdd1dULL + 53);
   HeightFieldParams field;
@@ -347,11 +355,12 @@ inline Scenario make_hills_scenario(const ScenarioParams& params = {}) {
 /// Gaps are filled from their neighbours (repeated 4-neighbour averaging), the grid is resampled
 /// bilinearly to `params.terrain_resolution_m`, `params.seed`'s 3 cm roughness is added, and the
 /// heights are shifted so the mean valid elevation is 0 (`offset_m` receives the shift). Sample
-/// (0, 0) sits at world (0, 0). No obstacles and no task: add_obstacles() and pick a start/goal.
+/// (0, 0) sits at world (0, 0). No obstacles and no task: add_obstacles() and pick a start/goal
+/// (so only `params.validate_terrain()` applies: the corridor may stay unset).
 /// Throws InvalidParameter when no sample is valid or the result would exceed 16 M nodes.
 inline TerrainWorld make_elevation_world(const GridArray<float>& heights, double cell_size_m,
                                          const ScenarioParams& params = {}, double* offset_m = nullptr) {
-  params.validate();
+  params.validate_terrain();
   require(cell_size_m > 0.0 && std::isfinite(cell_size_m), "cell_size_m", "must be > 0");
   require(heights.rows() >= 2 && heights.cols() >= 2, "heights", "need at least 2 x 2 samples");
   const int rows = static_cast<int>(heights.rows()), cols = static_cast<int>(heights.cols());
@@ -423,7 +432,7 @@ inline TerrainWorld make_elevation_world(const GridArray<float>& heights, double
 inline constexpr std::array<std::string_view, 4> kScenarioNames = {"cones", "trail", "forest", "hills"};
 
 /// The scenario called `name` (one of kScenarioNames); throws InvalidParameter("scenario") otherwise.
-inline Scenario make_scenario(std::string_view name, const ScenarioParams& params = {}) {
+inline Scenario make_scenario(std::string_view name, const ScenarioParams& params) {
   if (name == "cones") return make_cones_scenario(params);
   if (name == "trail") return make_trail_scenario(params);
   if (name == "forest") return make_forest_scenario(params);

@@ -2,8 +2,9 @@
 /// \file
 /// A differential-drive ground vehicle on a TerrainWorld: first-order actuator lag, wheel slip,
 /// terrain-following height, roll and pitch, and the sensors the EKF fuses (wheel odometry, IMU
-/// yaw rate and roll/pitch, a VN-300-like heading, GPS position), all seeded. Defaults: the
-/// Clearpath Warthog of presets/warthog_vlp32c/hardware.hpp.
+/// yaw rate and roll/pitch, a VN-300-like heading, GPS position), all seeded. The vehicle's
+/// geometry and limits are parameters without defaults (warthog_vehicle_simulator_params() in
+/// presets/warthog_vlp32c/simulator.hpp is the Clearpath Warthog).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -14,22 +15,24 @@
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
-#include "offroad/presets/warthog_vlp32c/hardware.hpp"
+#include "offroad/core/sensor_mount.hpp"
 #include "offroad/sim/sim_random.hpp"
 #include "offroad/sim/terrain_world.hpp"
+#include "offroad/sim/unset_parameter.hpp"
 
 namespace offroad::sim {
 
 /// Parameters of VehicleSimulator. Noise values are standard deviations of white Gaussian noise
-/// (what an estimator should assume); set any of them to 0 for a noiseless channel.
+/// (what an estimator should assume); set any of them to 0 for a noiseless channel. The vehicle's
+/// geometry and limits have no default (kUnset): validate() names the first one left unset.
 struct VehicleSimulatorParams {
-  double track_width_m = hardware::kWarthog.track_width_m;
-  double wheelbase_m = hardware::kWarthog.wheelbase_m;
+  double track_width_m = kUnset;
+  double wheelbase_m = kUnset;
   /// The collision circle.
-  double footprint_radius_m = hardware::kWarthog.footprint_radius_m;
+  double footprint_radius_m = kUnset;
   /// Commands are clamped to these.
-  double max_speed_mps = hardware::kWarthog.max_speed_mps;
-  double max_yaw_rate_radps = hardware::kWarthog.max_yaw_rate_radps;
+  double max_speed_mps = kUnset;
+  double max_yaw_rate_radps = kUnset;
   /// First-order lag from command to wheel motion (0: instantaneous).
   double speed_time_constant_s = 0.3;
   double yaw_rate_time_constant_s = 0.2;
@@ -65,10 +68,15 @@ struct VehicleSimulatorParams {
   std::uint64_t seed = 1;
 
   void validate() const {
+    require_set(track_width_m, "track_width_m");
     require(track_width_m > 0.0, "track_width_m", "must be > 0");
+    require_set(wheelbase_m, "wheelbase_m");
     require(wheelbase_m >= 0.0, "wheelbase_m", "must be >= 0");
+    require_set(footprint_radius_m, "footprint_radius_m");
     require(footprint_radius_m > 0.0, "footprint_radius_m", "must be > 0");
+    require_set(max_speed_mps, "max_speed_mps");
     require(max_speed_mps > 0.0, "max_speed_mps", "must be > 0");
+    require_set(max_yaw_rate_radps, "max_yaw_rate_radps");
     require(max_yaw_rate_radps > 0.0, "max_yaw_rate_radps", "must be > 0");
     require(speed_time_constant_s >= 0.0, "speed_time_constant_s", "must be >= 0");
     require(yaw_rate_time_constant_s >= 0.0, "yaw_rate_time_constant_s", "must be >= 0");
@@ -161,7 +169,7 @@ struct VehicleMeasurements {
 /// The simulated vehicle. Holds a reference to the world, which must outlive it.
 class VehicleSimulator {
  public:
-  VehicleSimulator(const TerrainWorld& world, const Pose2d& start, const VehicleSimulatorParams& params = {})
+  VehicleSimulator(const TerrainWorld& world, const Pose2d& start, const VehicleSimulatorParams& params)
       : world_(&world), params_(params), rng_(params.seed), gps_rng_(params.seed ^ 0x6a09e667f3bcc909ULL) {
     params_.validate();
     // The bias starts from its stationary distribution. It has a stream of its own, so that the
@@ -255,15 +263,7 @@ class VehicleSimulator {
   }
 
   /// A sensor's pose in the world, given where it is mounted on base_footprint.
-  Eigen::Isometry3d world_from_sensor(const hardware::SensorMount& mount = hardware::kWarthogLidarMount) const {
-    Eigen::Isometry3d base_from_sensor = Eigen::Isometry3d::Identity();
-    base_from_sensor.linear() = (Eigen::AngleAxisd(mount.yaw_rad, Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(mount.pitch_rad, Eigen::Vector3d::UnitY()) *
-                                 Eigen::AngleAxisd(mount.roll_rad, Eigen::Vector3d::UnitX()))
-                                    .toRotationMatrix();
-    base_from_sensor.translation() = Eigen::Vector3d(mount.x_m, mount.y_m, mount.z_m);
-    return world_from_base() * base_from_sensor;
-  }
+  Eigen::Isometry3d world_from_sensor(const SensorMount& mount) const { return world_from_base() * to_isometry(mount); }
 
   /// Distance from the footprint circle to the nearest obstacle footprint (negative: overlap),
   /// saturating at clearance_search_m - footprint_radius_m.

@@ -1,12 +1,14 @@
 #pragma once
 /// \file
 /// The paper's hardware as plain data: a Clearpath Warthog carrying a Velodyne VLP-32C, and the
-/// paper's parameters (design.md §6). Data only: no other offroad header is included, so every
-/// component (and a user composing their own robot) can take its defaults from here without a
-/// dependency. Sources are given per constant; where no source publishes a value, the comment says
-/// it is our choice and why.
+/// paper's parameters (docs/tuning.md). Data only: the one offroad header included is
+/// core/sensor_mount.hpp (the type of the lidar mount), so a preset (or a user composing their own
+/// robot) can take numbers from here without a dependency. Sources are given per constant; where
+/// no source publishes a value, the comment says it is our choice and why.
 
 #include <array>
+
+#include "offroad/core/sensor_mount.hpp"
 
 namespace offroad::hardware {
 
@@ -36,17 +38,6 @@ struct WarthogVehicle {
   double planning_max_yaw_rate_radps = 1.0;
   /// Speeds of the paper's field tests.
   double test_speed_mps = 3.0;
-};
-
-/// Placement of the lidar on the vehicle: translation from `base_footprint` (the ground point under
-/// the vehicle centre, x forward, y left, z up) and the sensor's roll/pitch/yaw, R = Rz Ry Rx.
-struct SensorMount {
-  double x_m = 0.0;
-  double y_m = 0.0;
-  double z_m = 0.0;
-  double roll_rad = 0.0;
-  double pitch_rad = 0.0;
-  double yaw_rad = 0.0;
 };
 
 /// The VLP-32C on the Warthog's top plate. Height: the RELLIS-3D VLP-32C scan (recorded from a
@@ -98,15 +89,15 @@ struct Vlp32cLidar {
 inline constexpr Vlp32cLidar kVlp32c{};
 inline constexpr WarthogVehicle kWarthog{};
 
-/// The paper's parameters (design.md §6) as the defaults of the Warthog preset.
+/// The paper's parameters (docs/tuning.md) as the defaults of the Warthog preset.
 struct PaperParameters {
   /// Map: 512 x 512 cells of 0.2 m (about +/- 25.6 m around the vehicle).
   int map_size_cells = 512;
   double map_resolution_m = 0.2;
   /// A cell is an obstacle when max - min height exceeds this.
   double obstacle_threshold_m = 0.5;
-  /// Scans fused in the ring buffer, weights f(i) = (n - i) / n. The paper leaves n open; issue 3's
-  /// benchmarks use 10 (one second of scans at 10 Hz).
+  /// Scans fused in the ring buffer, weights f(i) = (n - i) / n. The paper leaves n open; we use
+  /// 10 (one second of scans at 10 Hz).
   int ring_buffer_scans = 10;
   /// Rates.
   double mapping_rate_hz = 10.0;

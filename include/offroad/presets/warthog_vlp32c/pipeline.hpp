@@ -2,7 +2,7 @@
 /// \file
 /// `WarthogVlp32cPipeline`: the paper's robot as one object — TerrainMapper, AStarGrid,
 /// ArcSegmentSampler, DiffDriveTracker (iLQR) and PlanarFusion composed by `Pipeline`, with the
-/// paper's parameters (presets/warthog_vlp32c/hardware.hpp, design.md §6) and the tuning of docs/tuning.md.
+/// paper's parameters (presets/warthog_vlp32c/hardware.hpp) and the tuning of docs/tuning.md.
 /// Another robot composes the same `Pipeline` with its own numbers (examples/compose_your_own.cpp).
 
 #include <Eigen/Geometry>
@@ -10,11 +10,11 @@
 #include <cmath>
 #include <utility>
 
+#include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/costmap/slope_limited_cost.hpp"
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
-#include "offroad/compose/pipeline.hpp"
 
 namespace offroad {
 
@@ -44,16 +44,8 @@ struct WarthogVlp32cPipelineParams {
 /// The Warthog's mapper: TerrainMapper with DefaultCost terms plus lethal slope and obstacles.
 using WarthogTerrainMapper = TerrainMapper<SlopeLimitedCost>;
 
-/// base_footprint -> sensor transform of a mount (R = Rz Ry Rx, design.md §4).
-inline Eigen::Isometry3d base_from_sensor(const hardware::SensorMount& mount) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = (Eigen::AngleAxisd(mount.yaw_rad, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(mount.pitch_rad, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(mount.roll_rad, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  t.translation() = Eigen::Vector3d(mount.x_m, mount.y_m, mount.z_m);
-  return t;
-}
+/// base_footprint <- sensor transform of a mount (R = Rz Ry Rx): core's to_isometry().
+inline Eigen::Isometry3d base_from_sensor(const SensorMount& mount) { return to_isometry(mount); }
 
 /// The Warthog/VLP-32C preset at `speed_mps` (the paper's tests: 3 and 4 m/s). Every number comes
 /// from hardware::kWarthog / kVlp32c / kPaper or is a tuned value explained in docs/tuning.md.
@@ -90,9 +82,8 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   m.cost_map.inflation.decay_distance_m = 1.0;
   m.cost_map.inflation.decay_rate_per_m = 2.0;
   // A lethal cell within 4 m of the lidar stays lethal until a scan sees it again: the VLP-32C
-  // does not see the ground within 2.3 m of itself, and without this a rock the vehicle stopped
-  // beside faded out of the map within a second (docs/robustness.md, "Soak"). With it the
-  // documented hour has no collision.
+  // does not see the ground within 2.3 m of itself, so a rock beside a stopped vehicle would
+  // otherwise fade out of the map (docs/robustness.md, "Soak").
   m.lethal_memory_radius_m = 4.0;
 
   // ---- planning and control half.
@@ -104,8 +95,8 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   q.speed_mps = speed_mps;
   q.goal_tolerance_m = 1.5;
   q.base_from_sensor = base_from_sensor(hardware::kWarthogLidarMount);
-  // A* on the 512^2 map: an unreachable goal can expand everything reachable (~260 k cells,
-  // ~25 ms); 30 k (~3 ms) bounds the cycle. The closed-loop plans need 1-10 k (docs/tuning.md);
+  // A* on the 512^2 map: an unreachable goal could expand everything reachable, so a budget
+  // bounds the cycle; the closed-loop plans stay well below it (docs/demo.md, "Bounded A*"), and
   // a budget hit returns the path to the expanded cell closest to the goal.
   q.astar.max_expansions = 30000;
   q.astar.heuristic = AStarHeuristic::kEuclidean;

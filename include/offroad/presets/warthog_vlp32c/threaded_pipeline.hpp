@@ -6,8 +6,8 @@
 
 #include <utility>
 
-#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/compose/threaded_pipeline.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 
 namespace offroad {
 
