@@ -1,5 +1,6 @@
 #pragma once
-// Locating the shared real data (the OFFROAD_DATA_DIR cache variable; tests skip without it) and printing seeds, for every test executable.
+// Locating the shared real data (the OFFROAD_DATA_DIR cache variable; tests skip without it) and printing seeds, for
+// every test executable.
 
 #include <gtest/gtest.h>
 
