@@ -43,6 +43,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "offroad/control/detail/box_qp.hpp"
+#include "offroad/control/detail/ilqr_model_traits.hpp"
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 
@@ -150,118 +152,6 @@ struct CostExpansion {
   Eigen::Matrix<Scalar, NU, NU> luu;
   Eigen::Matrix<Scalar, NU, NX> lux;
 };
-
-namespace detail {
-
-template <typename D, typename = void>
-struct HasJacobians : std::false_type {};
-template <typename D>
-struct HasJacobians<D, std::void_t<decltype(std::declval<const D&>().jacobians(
-                           std::declval<const Eigen::Matrix<typename D::Scalar, D::kStateDim, 1>&>(),
-                           std::declval<const Eigen::Matrix<typename D::Scalar, D::kControlDim, 1>&>(),
-                           std::declval<Eigen::Matrix<typename D::Scalar, D::kStateDim, D::kStateDim>&>(),
-                           std::declval<Eigen::Matrix<typename D::Scalar, D::kStateDim, D::kControlDim>&>()))>>
-    : std::true_type {};
-
-template <typename D, typename = void>
-struct HasControlBounds : std::false_type {};
-template <typename D>
-struct HasControlBounds<D, std::void_t<decltype(std::declval<const D&>().control_bounds(
-                               std::declval<const Eigen::Matrix<typename D::Scalar, D::kStateDim, 1>&>(),
-                               std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, 1>&>(),
-                               std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, 1>&>()))>>
-    : std::true_type {};
-
-template <typename D, typename = void>
-struct HasBoundJacobians : std::false_type {};
-template <typename D>
-struct HasBoundJacobians<D, std::void_t<decltype(std::declval<const D&>().control_bounds_jacobians(
-                                std::declval<const Eigen::Matrix<typename D::Scalar, D::kStateDim, 1>&>(),
-                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, D::kStateDim>&>(),
-                                std::declval<Eigen::Matrix<typename D::Scalar, D::kControlDim, D::kStateDim>&>()))>>
-    : std::true_type {};
-
-/// Projected-Newton solver for min 0.5 x'Hx + g'x s.t. lower <= x <= upper (Tassa 2014, Alg. 1),
-/// for a fixed small dimension M. On return `x` is the minimiser, `clamped(i)` marks the active
-/// bounds at it, and `free_inverse` holds the inverse of H restricted to the free subspace (with
-/// identity on clamped rows/columns) so the caller can form free-subspace feedback gains. (Fixed
-/// small inverses are closed-form in Eigen; LLT's solve on a fixed 2x5 right-hand side takes the
-/// generic blocked path and cost a fifth of the solve time.)
-template <typename Scalar, int M>
-struct BoxQP {
-  using Vector = Eigen::Matrix<Scalar, M, 1>;
-  using Matrix = Eigen::Matrix<Scalar, M, M>;
-
-  Eigen::LLT<Matrix> factor;
-  Matrix free_inverse;
-  Eigen::Matrix<bool, M, 1> clamped;
-
-  /// Returns false when H is not positive definite on the free subspace (the caller then raises
-  /// the regularisation). `x` holds the warm start on entry.
-  bool solve(const Matrix& H, const Vector& g, const Vector& lower, const Vector& upper, Vector& x, int max_iterations,
-             Scalar tolerance) {
-    for (int i = 0; i < M; ++i) {
-      if (!std::isfinite(x(i))) x(i) = Scalar(0);
-    }
-    x = x.cwiseMax(lower).cwiseMin(upper);
-    Scalar value = objective(H, g, x);
-    for (int iteration = 0; iteration < max_iterations; ++iteration) {
-      const Vector gradient = g + H * x;
-      if (!factor_free(H, x, gradient, lower, upper)) return false;
-      Vector free_gradient = gradient;
-      for (int i = 0; i < M; ++i) {
-        if (clamped(i)) free_gradient(i) = Scalar(0);
-      }
-      if (clamped.all() || free_gradient.norm() <= tolerance) return true;
-      // Newton step on the free subspace; clamped components stay put (identity block, zero rhs).
-      const Vector direction = -(free_inverse * free_gradient);
-      // Armijo search along the projected arc: the projection may trim the step at a bound.
-      Scalar step = Scalar(1);
-      bool moved = false;
-      for (int trial = 0; trial < 30; ++trial) {
-        const Vector candidate = (x + step * direction).cwiseMax(lower).cwiseMin(upper);
-        const Scalar candidate_value = objective(H, g, candidate);
-        if (candidate_value - value <= Scalar(0.1) * gradient.dot(candidate - x)) {
-          moved = (candidate - x).cwiseAbs().maxCoeff() > Scalar(0);
-          x = candidate;
-          value = candidate_value;
-          break;
-        }
-        step *= Scalar(0.6);
-      }
-      if (!moved) break;
-    }
-    // Gains must match the active set at the returned point.
-    return factor_free(H, x, g + H * x, lower, upper);
-  }
-
- private:
-  static Scalar objective(const Matrix& H, const Vector& g, const Vector& x) {
-    return Scalar(0.5) * x.dot(H * x) + g.dot(x);
-  }
-
-  bool factor_free(const Matrix& H, const Vector& x, const Vector& gradient, const Vector& lower, const Vector& upper) {
-    Matrix masked = H;
-    for (int i = 0; i < M; ++i) {
-      // A bound is active when the variable sits on it and the gradient pushes outward. A
-      // degenerate box (lower == upper) is always active.
-      clamped(i) = (lower(i) >= upper(i)) || (x(i) <= lower(i) && gradient(i) > Scalar(0)) ||
-                   (x(i) >= upper(i) && gradient(i) < Scalar(0));
-      if (clamped(i)) {
-        masked.row(i).setZero();
-        masked.col(i).setZero();
-        masked(i, i) = Scalar(1);
-      }
-    }
-    // Cholesky only as the positive-definiteness test; the solves use the inverse.
-    factor.compute(masked);
-    if (factor.info() != Eigen::Success || !factor.matrixLLT().diagonal().allFinite()) return false;
-    free_inverse = masked.inverse();
-    return free_inverse.allFinite();
-  }
-};
-
-}  // namespace detail
 
 /// Central finite-difference Jacobians of `dynamics.step` at (x, u): A = df/dx, B = df/du.
 /// `relative_step` 0 picks cbrt(epsilon) of the scalar type (the optimum for central differences).
@@ -372,20 +262,7 @@ class ILQR {
       result_.status = ILQRStatus::kNonFiniteInput;
       return finish(start);
     }
-
-    // Initial rollout of the clamped guess (so the nominal trajectory is always feasible).
-    states_[0] = x0;
-    Scalar cost = Scalar(0);
-    for (int k = 0; k < horizon_; ++k) {
-      Control& u = controls_[idx(k)];
-      for (int j = 0; j < kControlDim; ++j) {
-        if (!std::isfinite(u(j))) u(j) = Scalar(0);
-      }
-      clamp_control(states_[idx(k)], u);
-      cost += cost_.stage_cost(k, states_[idx(k)], u);
-      dynamics_.step(states_[idx(k)], u, states_[idx(k + 1)]);
-    }
-    cost += cost_.terminal_cost(horizon_, states_[idx(horizon_)]);
+    const Scalar cost = initial_rollout(x0);
     result_.initial_cost = static_cast<double>(cost);
     result_.cost = result_.initial_cost;
     if (!std::isfinite(cost) || !controls_finite()) {
@@ -393,83 +270,7 @@ class ILQR {
       result_.status = ILQRStatus::kNonFiniteCost;
       return finish(start);
     }
-
-    double mu = params_.regularization_init;
-    double delta = 1.0;
-    bool expansion_current = false;
-    for (int k = 0; k < horizon_; ++k) feedforward_[idx(k)].setZero();
-
-    while (true) {
-      if (result_.iterations >= params_.max_iterations) {
-        result_.status = ILQRStatus::kMaxIterations;
-        break;
-      }
-      if (params_.time_budget_s > 0 && seconds_since(start) >= params_.time_budget_s) {
-        result_.status = ILQRStatus::kTimeBudget;
-        break;
-      }
-      if (!expansion_current) {
-        expand();
-        expansion_current = true;
-      }
-      if (!backward_pass(static_cast<Scalar>(mu))) {
-        ++result_.backward_failures;
-        if (!increase(mu, delta)) {
-          result_.status = ILQRStatus::kRegularizationLimit;
-          break;
-        }
-        continue;
-      }
-      result_.gradient_norm = static_cast<double>(gradient_norm());
-      if (result_.gradient_norm < params_.gradient_tolerance && mu <= params_.regularization_min) {
-        result_.status = ILQRStatus::kConverged;
-        break;
-      }
-
-      // The model predicts less improvement than the tolerance: a stationary point to within what
-      // the cost can resolve (in float, the line search would only chase rounding noise).
-      if (mu <= params_.regularization_min &&
-          -static_cast<double>(dv1_ + dv2_) <
-              params_.cost_tolerance * std::max(1.0, std::abs(static_cast<double>(cost)))) {
-        result_.status = ILQRStatus::kConverged;
-        break;
-      }
-
-      ++result_.iterations;
-      Scalar alpha = Scalar(1);
-      bool accepted = false;
-      Scalar new_cost = cost;
-      for (int trial = 0; trial < params_.line_search_steps; ++trial) {
-        new_cost = forward_pass(alpha);
-        const Scalar actual = cost - new_cost;
-        const Scalar expected = -(alpha * dv1_ + alpha * alpha * dv2_);
-        if (std::isfinite(new_cost) && actual > Scalar(0) &&
-            (expected <= Scalar(0) || actual / expected > static_cast<Scalar>(params_.min_reduction_ratio))) {
-          accepted = true;
-          break;
-        }
-        alpha *= static_cast<Scalar>(params_.line_search_factor);
-      }
-
-      if (accepted) {
-        std::swap(states_, candidate_states_);
-        std::swap(controls_, candidate_controls_);
-        const Scalar reduction = cost - new_cost;
-        cost = new_cost;
-        result_.cost = static_cast<double>(cost);
-        expansion_current = false;
-        decrease(mu, delta);
-        if (static_cast<double>(reduction) <
-            params_.cost_tolerance * std::max(1.0, std::abs(static_cast<double>(cost)))) {
-          result_.status = ILQRStatus::kConverged;
-          break;
-        }
-      } else if (!increase(mu, delta)) {
-        result_.status = ILQRStatus::kStalled;
-        break;
-      }
-    }
-    result_.regularization = mu;
+    optimize(cost, start);
     return finish(start);
   }
 
@@ -601,6 +402,114 @@ class ILQR {
     cost_.terminal_expansion(horizon_, states_[idx(horizon_)], terminal_);
   }
 
+  // Rolls out the clamped guess from x0 (so the nominal trajectory is always feasible; non-finite
+  // controls become 0) and returns its cost.
+  Scalar initial_rollout(const State& x0) {
+    states_[0] = x0;
+    Scalar cost = Scalar(0);
+    for (int k = 0; k < horizon_; ++k) {
+      Control& u = controls_[idx(k)];
+      for (int j = 0; j < kControlDim; ++j) {
+        if (!std::isfinite(u(j))) u(j) = Scalar(0);
+      }
+      clamp_control(states_[idx(k)], u);
+      cost += cost_.stage_cost(k, states_[idx(k)], u);
+      dynamics_.step(states_[idx(k)], u, states_[idx(k + 1)]);
+    }
+    cost += cost_.terminal_cost(horizon_, states_[idx(horizon_)]);
+    return cost;
+  }
+
+  // The iterations from the finite initial rollout of `cost` until a status is set: expand,
+  // backward pass (raising mu until it succeeds), convergence test, line search, accept or raise mu.
+  void optimize(Scalar cost, std::chrono::steady_clock::time_point start) {
+    double mu = params_.regularization_init;
+    double delta = 1.0;
+    bool expansion_current = false;
+    for (int k = 0; k < horizon_; ++k) feedforward_[idx(k)].setZero();
+    while (!out_of_budget(start)) {
+      if (!expansion_current) {
+        expand();
+        expansion_current = true;
+      }
+      if (!backward_pass(static_cast<Scalar>(mu))) {
+        ++result_.backward_failures;
+        if (!increase(mu, delta)) {
+          result_.status = ILQRStatus::kRegularizationLimit;
+          break;
+        }
+        continue;
+      }
+      if (stationary(mu, cost)) {
+        result_.status = ILQRStatus::kConverged;
+        break;
+      }
+      ++result_.iterations;
+      Scalar new_cost = cost;
+      if (line_search(cost, new_cost)) {
+        std::swap(states_, candidate_states_);
+        std::swap(controls_, candidate_controls_);
+        const Scalar reduction = cost - new_cost;
+        cost = new_cost;
+        result_.cost = static_cast<double>(cost);
+        expansion_current = false;
+        decrease(mu, delta);
+        if (static_cast<double>(reduction) <
+            params_.cost_tolerance * std::max(1.0, std::abs(static_cast<double>(cost)))) {
+          result_.status = ILQRStatus::kConverged;
+          break;
+        }
+      } else if (!increase(mu, delta)) {
+        result_.status = ILQRStatus::kStalled;
+        break;
+      }
+    }
+    result_.regularization = mu;
+  }
+
+  // Sets kMaxIterations or kTimeBudget and returns true when the next iteration is not allowed.
+  bool out_of_budget(std::chrono::steady_clock::time_point start) {
+    if (result_.iterations >= params_.max_iterations) {
+      result_.status = ILQRStatus::kMaxIterations;
+      return true;
+    }
+    if (params_.time_budget_s > 0 && seconds_since(start) >= params_.time_budget_s) {
+      result_.status = ILQRStatus::kTimeBudget;
+      return true;
+    }
+    return false;
+  }
+
+  // After a successful backward pass, with mu at its floor: the feed-forward steps are below the
+  // gradient tolerance, or the model predicts less improvement than the cost tolerance (a
+  // stationary point to within what the cost can resolve; in float the line search would only
+  // chase rounding noise). Records the gradient norm.
+  bool stationary(double mu, Scalar cost) {
+    result_.gradient_norm = static_cast<double>(gradient_norm());
+    if (result_.gradient_norm < params_.gradient_tolerance && mu <= params_.regularization_min) return true;
+    return mu <= params_.regularization_min &&
+           -static_cast<double>(dv1_ + dv2_) <
+               params_.cost_tolerance * std::max(1.0, std::abs(static_cast<double>(cost)));
+  }
+
+  // Backtracking on the step size alpha = 1, f, f^2, ...: accepts the first candidate rollout whose
+  // actual reduction is positive and a large enough fraction of the expected one. On success the
+  // candidate buffers hold it and new_cost its cost.
+  bool line_search(Scalar cost, Scalar& new_cost) {
+    Scalar alpha = Scalar(1);
+    for (int trial = 0; trial < params_.line_search_steps; ++trial) {
+      new_cost = forward_pass(alpha);
+      const Scalar actual = cost - new_cost;
+      const Scalar expected = -(alpha * dv1_ + alpha * alpha * dv2_);
+      if (std::isfinite(new_cost) && actual > Scalar(0) &&
+          (expected <= Scalar(0) || actual / expected > static_cast<Scalar>(params_.min_reduction_ratio))) {
+        return true;
+      }
+      alpha *= static_cast<Scalar>(params_.line_search_factor);
+    }
+    return false;
+  }
+
   bool backward_pass(Scalar mu) {
     State vx = terminal_.lx;
     StateMatrix vxx = terminal_.lxx;
@@ -623,39 +532,7 @@ class ILQR {
 
       Control& kff = feedforward_[i];
       GainMatrix& K = gains_[i];
-      if constexpr (kHasControlBounds) {
-        // The QP is over the step du = u - u_nominal, so the box shifts by the nominal control.
-        const Control lower = lower_[i] - controls_[i];
-        const Control upper = upper_[i] - controls_[i];
-        if (!box_qp_.solve(quu_reg, qu, lower, upper, kff, params_.box_qp_max_iterations,
-                           static_cast<Scalar>(params_.box_qp_tolerance))) {
-          return false;
-        }
-        // A clamped control follows its bound: du_c = G_c dx, with G_c the bound's slope in x
-        // (zero for a fixed box, 1 on the previous-command component for a rate limit). The free
-        // controls are optimal given that: K_f = -Quu_ff^-1 (Qux_f + Quu_fc G_c).
-        GainMatrix bound_slope = GainMatrix::Zero();
-        if constexpr (kHasBoundJacobians) {
-          for (int j = 0; j < kControlDim; ++j) {
-            if (!box_qp_.clamped(j)) continue;
-            bound_slope.row(j) = kff(j) <= lower(j) ? dlower_[i].row(j) : dupper_[i].row(j);
-          }
-        }
-        GainMatrix rhs = qux + quu_reg * bound_slope;
-        for (int j = 0; j < kControlDim; ++j) {
-          if (box_qp_.clamped(j)) rhs.row(j).setZero();
-        }
-        K = -(box_qp_.free_inverse * rhs);
-        for (int j = 0; j < kControlDim; ++j) {
-          if (box_qp_.clamped(j)) K.row(j) = bound_slope.row(j);
-        }
-      } else {
-        llt_.compute(quu_reg);
-        if (llt_.info() != Eigen::Success) return false;
-        const ControlMatrix quu_inverse = quu_reg.inverse();
-        kff = -(quu_inverse * qu);
-        K = -(quu_inverse * qux);
-      }
+      if (!step_gains(i, quu_reg, qu, qux, kff, K)) return false;
       if (!kff.allFinite() || !K.allFinite()) return false;
 
       // Value update valid for any (k, K), not only the unconstrained optimum (Tassa 2012 eq. 11).
@@ -667,6 +544,46 @@ class ILQR {
       dv2_ += Scalar(0.5) * kff.dot(quu * kff);
     }
     return vx.allFinite() && vxx.allFinite();
+  }
+
+  // The feed-forward step and feedback gain of step i from its Q expansion (quu_reg: regularised):
+  // the box QP and free-subspace gains with a control box, the Newton step without.
+  bool step_gains(std::size_t i, const ControlMatrix& quu_reg, const Control& qu, const GainMatrix& qux, Control& kff,
+                  GainMatrix& K) {
+    if constexpr (kHasControlBounds) {
+      // The QP is over the step du = u - u_nominal, so the box shifts by the nominal control.
+      const Control lower = lower_[i] - controls_[i];
+      const Control upper = upper_[i] - controls_[i];
+      if (!box_qp_.solve(quu_reg, qu, lower, upper, kff, params_.box_qp_max_iterations,
+                         static_cast<Scalar>(params_.box_qp_tolerance))) {
+        return false;
+      }
+      // A clamped control follows its bound: du_c = G_c dx, with G_c the bound's slope in x
+      // (zero for a fixed box, 1 on the previous-command component for a rate limit). The free
+      // controls are optimal given that: K_f = -Quu_ff^-1 (Qux_f + Quu_fc G_c).
+      GainMatrix bound_slope = GainMatrix::Zero();
+      if constexpr (kHasBoundJacobians) {
+        for (int j = 0; j < kControlDim; ++j) {
+          if (!box_qp_.clamped(j)) continue;
+          bound_slope.row(j) = kff(j) <= lower(j) ? dlower_[i].row(j) : dupper_[i].row(j);
+        }
+      }
+      GainMatrix rhs = qux + quu_reg * bound_slope;
+      for (int j = 0; j < kControlDim; ++j) {
+        if (box_qp_.clamped(j)) rhs.row(j).setZero();
+      }
+      K = -(box_qp_.free_inverse * rhs);
+      for (int j = 0; j < kControlDim; ++j) {
+        if (box_qp_.clamped(j)) K.row(j) = bound_slope.row(j);
+      }
+    } else {
+      llt_.compute(quu_reg);
+      if (llt_.info() != Eigen::Success) return false;
+      const ControlMatrix quu_inverse = quu_reg.inverse();
+      kff = -(quu_inverse * qu);
+      K = -(quu_inverse * qux);
+    }
+    return true;
   }
 
   Scalar gradient_norm() const {
