@@ -297,16 +297,22 @@ BENCHMARK(BM_CostMapFullExpansion)->Name("AStar/costmap512/full_expansion")->Uni
 void BM_CostMapUnreachablePocket(benchmark::State& state) { costmap_unreachable(state, 4096); }
 BENCHMARK(BM_CostMapUnreachablePocket)->Name("AStar/costmap512/unreachable_probe")->Unit(benchmark::kMillisecond);
 
-void BM_CostMapTypical(benchmark::State& state) {
+/// The goal 25 m (125 cells) ahead, behind a 12 m wall across the straight line.
+void costmap_typical(benchmark::State& state, bool shortcut) {
   GradedCostMap map;
-  // Goal 25 m (125 cells) ahead, behind a 12 m wall across the straight line.
   for (int y = 226; y <= 286; ++y) {
     for (int x = 318; x <= 320; ++x) map.costs(y, x) = offroad::kLethalCost;
   }
   const Eigen::Vector2i goal(256 + 125, 256);
   map.costs(goal.y(), goal.x()) = 0.2f;
-  run_costmap(state, map.view(), {256, 256}, goal, offroad::AStarGridParams{});
+  offroad::AStarGridParams params;
+  params.shortcut = shortcut;
+  run_costmap(state, map.view(), {256, 256}, goal, params);
 }
+void BM_CostMapTypical(benchmark::State& state) { costmap_typical(state, false); }
 BENCHMARK(BM_CostMapTypical)->Name("AStar/costmap512/typical")->Unit(benchmark::kMillisecond);
+/// The same search with the line-of-sight shortcut (farthest later path cell in sight).
+void BM_CostMapTypicalShortcut(benchmark::State& state) { costmap_typical(state, true); }
+BENCHMARK(BM_CostMapTypicalShortcut)->Name("AStar/costmap512/typical/shortcut")->Unit(benchmark::kMillisecond);
 
 }  // namespace

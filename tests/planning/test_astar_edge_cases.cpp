@@ -3,11 +3,15 @@
 // no-allocation guarantee.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "astar_reference.hpp"
@@ -98,7 +102,8 @@ TEST(AStarGridEdgeCases, GoalOutsideTheMapIsProjectedToTheClosestCell) {
   const auto inside = astar.plan(world.view(), {2, 2}, {3, 3});
   EXPECT_FALSE(inside.goal_projected);
   EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(NAN, 0.0)).status, AStarStatus::kInvalidGoal);
-  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status, AStarStatus::kInvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(INFINITY, 0.0), start_xy).status,
+            AStarStatus::kInvalidStart);
 }
 
 /// World goals at 1e9 m (and 1e300 m) are projected into the map like any outside goal; a start
@@ -131,9 +136,11 @@ TEST(AStarGridEdgeCases, GoalABillionMetresAwayIsProjected) {
     EXPECT_EQ(r.cells, direct.cells);
   }
   EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(1e9, 0.0), start_xy).status, AStarStatus::kInvalidStart);
-  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(-1e300, 1e300), start_xy).status, AStarStatus::kInvalidStart);
+  EXPECT_EQ(astar.plan_world(world.view(), Eigen::Vector2d(-1e300, 1e300), start_xy).status,
+            AStarStatus::kInvalidStart);
   EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(1e9, NAN)).status, AStarStatus::kInvalidGoal);
-  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-INFINITY, 0.0)).status, AStarStatus::kInvalidGoal);
+  EXPECT_EQ(astar.plan_world(world.view(), start_xy, Eigen::Vector2d(-INFINITY, 0.0)).status,
+            AStarStatus::kInvalidGoal);
 }
 
 TEST(AStarGridEdgeCases, LethalGoalFallsBackToTheClosestReachableCell) {
@@ -402,6 +409,112 @@ TEST(AStarGridEdgeCases, ShortcutKeepsEndsAndStaysInSight) {
   params.shortcut = false;
   astar.set_params(params);
   EXPECT_TRUE(astar.plan(world.view(), {2, 2}, {58, 38}).shortcut.empty());
+}
+
+namespace {
+
+/// Exact reference for the shortcut's line of sight, independent of the planner's traversal: in
+/// doubled integer coordinates cell (x, y) is the closed square [2x, 2x + 2] x [2y, 2y + 2] and the
+/// segment runs between the odd centres; the segment meets the square when their bounding boxes
+/// overlap and the square's corners are not all strictly on one side of the segment's line.
+bool segment_meets_cell(const Eigen::Vector2i& a, const Eigen::Vector2i& b, int cx, int cy) {
+  const std::int64_t ax = 2 * a.x() + 1, ay = 2 * a.y() + 1, bx = 2 * b.x() + 1, by = 2 * b.y() + 1;
+  if (std::max(ax, bx) < 2 * cx || std::min(ax, bx) > 2 * cx + 2) return false;
+  if (std::max(ay, by) < 2 * cy || std::min(ay, by) > 2 * cy + 2) return false;
+  int positive = 0;
+  int negative = 0;
+  for (const auto& [px, py] : {std::pair{0, 0}, std::pair{2, 0}, std::pair{0, 2}, std::pair{2, 2}}) {
+    const std::int64_t cross = (bx - ax) * (2 * cy + py - ay) - (by - ay) * (2 * cx + px - ax);
+    positive += cross > 0;
+    negative += cross < 0;
+  }
+  return positive < 4 && negative < 4;
+}
+
+/// The shortcut's rule, by brute force: the segment from path cell i to path cell j is in sight
+/// when every cell it meets is free and no costlier than the costliest path cell from i to j.
+bool in_sight(const World& world, const std::vector<Eigen::Vector2i>& cells, std::size_t i, std::size_t j) {
+  float stretch_max = 0.0f;
+  for (std::size_t k = i; k <= j; ++k) stretch_max = std::max(stretch_max, world.costs(cells[k].y(), cells[k].x()));
+  const Eigen::Vector2i& a = cells[i];
+  const Eigen::Vector2i& b = cells[j];
+  for (int y = std::min(a.y(), b.y()); y <= std::max(a.y(), b.y()); ++y) {
+    for (int x = std::min(a.x(), b.x()); x <= std::max(a.x(), b.x()); ++x) {
+      if (!segment_meets_cell(a, b, x, y)) continue;
+      const float c = world.costs(y, x);
+      if (!(c < kInf) || c > stretch_max) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST(AStarGridShortcut, JumpsToTheFarthestPathCellInSight) {
+  const std::uint64_t seed = 20261219;
+  OFFROAD_PRINT_SEED(seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> cell(0, 31);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const float costs[] = {0.0f, 1.0f, 2.0f, 4.0f, 8.0f};  // distinct step costs: no ties after rounding
+  offroad::AStarGridParams params;
+  params.shortcut = true;
+  offroad::AStarGrid astar(params);
+  int paths = 0;
+  int jumps_past_a_hidden_cell = 0;
+  std::size_t vertices = 0;
+  std::size_t vertices_first_out_of_sight = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    World world(32, 32);
+    for (int y = 0; y < 32; ++y) {
+      for (int x = 0; x < 32; ++x) {
+        world.costs(y, x) = unit(rng) < 0.25 ? kInf : costs[static_cast<std::size_t>(unit(rng) * 5.0) % 5];
+      }
+    }
+    const Eigen::Vector2i s(cell(rng), cell(rng));
+    const Eigen::Vector2i g(cell(rng), cell(rng));
+    world.costs(s.y(), s.x()) = 0.0f;
+    world.costs(g.y(), g.x()) = 0.0f;
+    const auto r = astar.plan(world.view(), s, g);
+    if (r.status != AStarStatus::kReached || r.cells.size() < 3) continue;
+    ++paths;
+    // The shortcut's points are centres of path cells, in path order, first and last kept.
+    std::vector<std::size_t> kept;
+    for (std::size_t k = 0, i = 0; k < r.shortcut.size(); ++k) {
+      while (i < r.points.size() && r.points[i] != r.shortcut[k]) ++i;
+      ASSERT_LT(i, r.points.size()) << "trial " << trial << ": shortcut point " << k << " is not a later path cell";
+      kept.push_back(i);
+    }
+    ASSERT_EQ(kept.front(), 0u) << "trial " << trial;
+    ASSERT_EQ(kept.back(), r.cells.size() - 1) << "trial " << trial;
+    for (std::size_t k = 0; k + 1 < kept.size(); ++k) {
+      const std::size_t i = kept[k];
+      const std::size_t j = kept[k + 1];
+      EXPECT_TRUE(j == i + 1 || in_sight(world, r.cells, i, j)) << "trial " << trial << ": jump " << i << " -> " << j;
+      for (std::size_t m = j + 1; m < r.cells.size(); ++m) {
+        EXPECT_FALSE(in_sight(world, r.cells, i, m)) << "trial " << trial << ": from " << i << " the later cell " << m
+                                                     << " is in sight, the jump stops at " << j;
+      }
+      std::size_t first_hidden = i + 1;
+      while (first_hidden < r.cells.size() && in_sight(world, r.cells, i, first_hidden)) ++first_hidden;
+      jumps_past_a_hidden_cell += first_hidden < j;
+    }
+    vertices += r.shortcut.size();
+    // What the rule "stop at the first cell out of sight" keeps, for comparison.
+    for (std::size_t i = 0; i + 1 < r.cells.size(); ++vertices_first_out_of_sight) {
+      std::size_t reach = i + 1;
+      while (reach + 1 < r.cells.size() && in_sight(world, r.cells, i, reach + 1)) ++reach;
+      i = reach;
+    }
+    ++vertices_first_out_of_sight;  // the first point
+  }
+  std::printf("paths=%d jumps_past_a_hidden_cell=%d vertices=%zu vertices_if_stopping_at_the_first_hidden=%zu\n", paths,
+              jumps_past_a_hidden_cell, vertices, vertices_first_out_of_sight);
+  ASSERT_GE(paths, 50);
+  // The random grids do hide a later cell behind an obstacle and show the one after it: the
+  // shortcut sees past it, and keeps fewer points than stopping at the first hidden cell would.
+  EXPECT_GT(jumps_past_a_hidden_cell, 0);
+  EXPECT_LT(vertices, vertices_first_out_of_sight);
 }
 
 TEST(AStarGridEdgeCases, ShortcutNeverSqueezesBetweenDiagonalObstacles) {

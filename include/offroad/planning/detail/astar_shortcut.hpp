@@ -51,17 +51,17 @@ inline bool astar_line_clear(const AStarHalfCostGrid& grid, const Eigen::Vector2
 }
 
 /// Index of the path cell that the shortcut jumps to from cells[anchor] (anchor + 1 < cells.size()):
-/// the last of the unbroken run of later cells in sight, each segment through no cell costlier than
-/// the costliest cell of the stretch it replaces. The scan stops at the first cell out of sight.
+/// the farthest later cell in sight, its segment through no cell costlier than the costliest path
+/// cell of the stretch it replaces (anchor to it). The scan goes on past cells out of sight: a cell
+/// hidden behind an obstacle does not hide the ones after it, and jumping farther keeps fewer
+/// points. The next cell is taken when nothing later is in sight (an A* step is always allowed).
 inline std::size_t astar_shortcut_reach(const AStarHalfCostGrid& grid, const std::vector<Eigen::Vector2i>& cells,
                                         std::size_t anchor) {
   std::size_t reach = anchor + 1;
-  float max_half_cost = std::max(grid.at(cells[anchor]), grid.at(cells[reach]));
+  float stretch_max_half_cost = std::max(grid.at(cells[anchor]), grid.at(cells[reach]));
   for (std::size_t j = anchor + 2; j < cells.size(); ++j) {
-    const float candidate = std::max(max_half_cost, grid.at(cells[j]));
-    if (!astar_line_clear(grid, cells[anchor], cells[j], candidate)) break;
-    max_half_cost = candidate;
-    reach = j;
+    stretch_max_half_cost = std::max(stretch_max_half_cost, grid.at(cells[j]));
+    if (astar_line_clear(grid, cells[anchor], cells[j], stretch_max_half_cost)) reach = j;
   }
   return reach;
 }
