@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "common/closed_loop.hpp"
-#include "offroad/costmap/slope_limited_cost.hpp"
-#include "offroad/core/sensor_mount.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/compose/pipeline.hpp"
+#include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/core/sensor_mount.hpp"
+#include "offroad/costmap/slope_limited_cost.hpp"
 #include "offroad/sim/scenario.hpp"
 
 namespace {

@@ -19,11 +19,14 @@
 // mapping thread works and a run is reproducible (ClosedLoopOptions::threaded_map_latency_steps).
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -231,94 +234,126 @@ void write_figure(const Figure& f, const offroad::sim::Scenario& s, const std::v
   offroad::examples::write_png(path, img);
 }
 
-// One drive with either pipeline (the same components and parameters; see --threaded).
+// ---- one drive -----------------------------------------------------------------------------------
+/// Fractions of the route (straight from start to goal) at which the candidates are drawn.
+constexpr double kCandidateMoments[] = {0.15, 0.4, 0.65, 0.9};
+constexpr int kCandidateMomentCount = 4;
+/// Radius around the vehicle whose cost is copied into the figure, m.
+constexpr double kPaintRadiusM = 12.0;
 template <typename PipelineT>
-int drive(const Args& args, const std::string& controller, const offroad::sim::Scenario& scenario,
-          const offroad::WarthogVlp32cPipelineParams& params) {
-  constexpr bool kThreaded = offroad::examples::IsThreadedPipeline<PipelineT>::value;
-  PipelineT pipeline(params);
+constexpr bool kThreaded = offroad::examples::IsThreadedPipeline<PipelineT>::value;
 
-  offroad::examples::ClosedLoopOptions options;
-  options.vehicle.seed = args.seed;
-  options.lidar.seed = args.seed + 1000;
+/// --time-limit, or from the route length: twice the time at --speed, and 20 s to start and stop.
+double time_limit_s(const Args& args, const offroad::sim::Scenario& scenario) {
+  if (args.time_limit_s > 0.0) return args.time_limit_s;
   double route_m = 0.0;
   for (std::size_t i = 1; i < scenario.route.size(); ++i) route_m += (scenario.route[i] - scenario.route[i - 1]).norm();
-  options.time_limit_s = args.time_limit_s > 0.0 ? args.time_limit_s : 2.0 * route_m / args.speed_mps + 20.0;
+  return 2.0 * route_m / args.speed_mps + 20.0;
+}
 
-  Figure fig = make_figure(scenario);
-  const double moments[] = {0.15, 0.4, 0.65, 0.9};  // fractions of the route at which candidates are drawn
-  // OFFROAD_DEMO_TRACE=1: one line per second on stderr; a value below 1 is the period in seconds
-  // (0.033: every control period).
-  const char* trace_env = std::getenv("OFFROAD_DEMO_TRACE");
-  const bool trace = trace_env != nullptr;
-  const double trace_value = trace ? std::atof(trace_env) : 1.0;
-  const double trace_period_s = trace_value > 0.0 && trace_value < 1.0 ? trace_value : 1.0;
-  double next_trace_s = 0.0;
-  auto observe = [&](PipelineT& p, const offroad::sim::VehicleSimulator& car, const offroad::PipelineCommand& cmd,
-                     double t) {
-    const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
-    if (trace && t >= next_trace_s) {
-      next_trace_s = t + trace_period_s;
-      const offroad::PipelineTelemetry tm = p.telemetry();
-      const auto& points = p.path().result.points;
-      const Eigen::Vector2d end = points.empty() ? Eigen::Vector2d::Zero() : points.back();
-      std::fprintf(stderr,
-                   "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) world_from_local=(%.2f,%.2f,%.3f) status=%s "
-                   "v=%.2f w=%.2f astar=%s path_end_local=(%.1f,%.1f) clear=%.2f",
-                   t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, tm.world_pose.x, tm.world_pose.y,
-                   tm.world_pose.yaw, tm.world_from_local.x, tm.world_from_local.y, tm.world_from_local.yaw,
-                   offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
-                   offroad::to_string(tm.last_search.status), end.x(), end.y(), car.clearance_m());
-      if (tm.sampler_result != nullptr) {
-        const auto& r = *tm.sampler_result;
-        std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
-                     r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
-                     r.best.cost.heading, r.best.cost.curvature, r.lethal);
-      }
-      std::fprintf(stderr, "\n");
+/// OFFROAD_DEMO_TRACE=1: one line per second on stderr; a value below 1 is the period in seconds
+/// (0.033: every control period).
+class Trace {
+ public:
+  Trace() {
+    const char* env = std::getenv("OFFROAD_DEMO_TRACE");
+    on_ = env != nullptr;
+    const double value = on_ ? std::atof(env) : 1.0;
+    period_s_ = value > 0.0 && value < 1.0 ? value : 1.0;
+  }
+
+  template <typename PipelineT>
+  void print_when_due(const PipelineT& p, const offroad::sim::VehicleSimulator& car,
+                      const offroad::PipelineCommand& cmd, double t) {
+    if (!on_ || t < next_s_) return;
+    next_s_ = t + period_s_;
+    const offroad::PipelineTelemetry tm = p.telemetry();
+    const auto& points = p.path().result.points;
+    const Eigen::Vector2d end = points.empty() ? Eigen::Vector2d::Zero() : points.back();
+    std::fprintf(stderr,
+                 "t=%.1f true=(%.2f,%.2f,%.2f) est=(%.2f,%.2f,%.2f) world_from_local=(%.2f,%.2f,%.3f) status=%s "
+                 "v=%.2f w=%.2f astar=%s path_end_local=(%.1f,%.1f) clear=%.2f",
+                 t, car.state().pose.x, car.state().pose.y, car.state().pose.yaw, tm.world_pose.x, tm.world_pose.y,
+                 tm.world_pose.yaw, tm.world_from_local.x, tm.world_from_local.y, tm.world_from_local.yaw,
+                 offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps,
+                 offroad::to_string(tm.last_search.status), end.x(), end.y(), car.clearance_m());
+    if (tm.sampler_result != nullptr) {
+      const auto& r = *tm.sampler_result;
+      std::fprintf(stderr, " target=(%.1f,%.1f) best=%d map=%.1f dist=%.1f head=%.1f curv=%.1f lethal=%zu",
+                   r.target.point.x(), r.target.point.y(), r.best.index, r.best.cost.map, r.best.cost.distance,
+                   r.best.cost.heading, r.best.cost.curvature, r.lethal);
     }
-    if (cmd.planned && !fig.first_path_world_from_local && p.path().valid) {
-      fig.first_path_world_from_local = p.telemetry().world_from_local;
+    std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool on_ = false;
+  double period_s_ = 1.0;
+  double next_s_ = 0.0;
+};
+
+/// The chosen trajectory (the tracker's reference), in the world frame.
+template <typename PipelineT>
+std::vector<Eigen::Vector2d> chosen_in_world(const PipelineT& p) {
+  const offroad::PipelineTelemetry tm = p.telemetry();
+  std::vector<Eigen::Vector2d> line;
+  for (const auto& q : tm.reference) line.push_back(offroad::transform_point(tm.world_from_local, {q.x, q.y}));
+  return line;
+}
+
+/// Every feasible candidate of the last sampling, over the sampler's horizon, in the world frame.
+template <typename PipelineT>
+void add_candidates(Figure& fig, const PipelineT& p) {
+  const auto& r = *p.telemetry().sampler_result;
+  for (const auto& c : r.candidates) {
+    if (c.index < 0) continue;
+    std::vector<Eigen::Vector2d> line;
+    const double horizon = p.sampler().params().horizon_s;
+    for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
+      const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
+      line.push_back(offroad::transform_point(p.telemetry().world_from_local, Eigen::Vector2d(q.x, q.y)));
     }
-    if (t >= fig.next_paint_s && p.path().valid) {
-      // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
-      // lockstep loop (latency 1 control period) this wait changes nothing: the next step() would
-      // have waited for the same map.
-      if constexpr (kThreaded) p.wait_for_mapping();
-      paint_cost(fig, p.mapper(), p.telemetry().world_from_local, at, 12.0);
-      fig.next_paint_s = t + 0.5;
-    }
-    if (cmd.sampled && p.telemetry().reference_valid && t >= fig.next_chosen_s) {
-      const offroad::PipelineTelemetry tm = p.telemetry();
-      std::vector<Eigen::Vector2d> line;
-      for (const auto& q : tm.reference) line.push_back(offroad::transform_point(tm.world_from_local, {q.x, q.y}));
-      fig.chosen.push_back(line);
-      fig.next_chosen_s = t + 1.0;
-    }
-    const double progress =
-        (at - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm() /
-        std::max(1.0, (scenario.goal_m - Eigen::Vector2d(scenario.start.x, scenario.start.y)).norm());
-    if (cmd.sampled && p.telemetry().sampler_result != nullptr && fig.candidate_moments < 4 &&
-        progress >= moments[fig.candidate_moments]) {
-      ++fig.candidate_moments;
-      const auto& r = *p.telemetry().sampler_result;
-      for (const auto& c : r.candidates) {
-        if (c.index < 0) continue;
-        std::vector<Eigen::Vector2d> line;
-        const double horizon = p.sampler().params().horizon_s;
-        for (double s = 0.0; s <= horizon + 1e-9; s += 0.1) {
-          const offroad::Pose2d q = p.sampler().pose_at(c.index, r.pose, s);
-          line.push_back(offroad::transform_point(p.telemetry().world_from_local, Eigen::Vector2d(q.x, q.y)));
-        }
-        fig.candidates.push_back(line);
-      }
-    }
-  };
-  const offroad::examples::ClosedLoopResult r =
-      offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
-  if constexpr (kThreaded) pipeline.wait_for_mapping();
+    fig.candidates.push_back(line);
+  }
+}
+
+/// After every control period: what the figure draws (the map near the vehicle every 0.5 s, the
+/// chosen trajectory every second, the candidates at kCandidateMoments).
+template <typename PipelineT>
+void record_for_figure(Figure& fig, PipelineT& p, const offroad::sim::Scenario& scenario,
+                       const offroad::sim::VehicleSimulator& car, const offroad::PipelineCommand& cmd, double t) {
+  const Eigen::Vector2d at(car.state().pose.x, car.state().pose.y);
+  if (cmd.planned && !fig.first_path_world_from_local && p.path().valid) {
+    fig.first_path_world_from_local = p.telemetry().world_from_local;
+  }
+  if (t >= fig.next_paint_s && p.path().valid) {
+    // The mapper belongs to the mapping thread: read it only once that thread is idle. In the
+    // lockstep loop (latency 1 control period) this wait changes nothing: the next step() would
+    // have waited for the same map.
+    if constexpr (kThreaded<PipelineT>) p.wait_for_mapping();
+    paint_cost(fig, p.mapper(), p.telemetry().world_from_local, at, kPaintRadiusM);
+    fig.next_paint_s = t + 0.5;
+  }
+  if (cmd.sampled && p.telemetry().reference_valid && t >= fig.next_chosen_s) {
+    fig.chosen.push_back(chosen_in_world(p));
+    fig.next_chosen_s = t + 1.0;
+  }
+  const Eigen::Vector2d start(scenario.start.x, scenario.start.y);
+  const double progress = (at - start).norm() / std::max(1.0, (scenario.goal_m - start).norm());
+  if (cmd.sampled && p.telemetry().sampler_result != nullptr && fig.candidate_moments < kCandidateMomentCount &&
+      progress >= kCandidateMoments[fig.candidate_moments]) {
+    ++fig.candidate_moments;
+    add_candidates(fig, p);
+  }
+}
+
+/// The map around the final position, then DIR/<scenario>.png; returns its path.
+template <typename PipelineT>
+std::string finish_figure(Figure& fig, PipelineT& pipeline, const Args& args, const offroad::sim::Scenario& scenario,
+                          const offroad::examples::ClosedLoopResult& r) {
+  if constexpr (kThreaded<PipelineT>) pipeline.wait_for_mapping();
   paint_cost(fig, pipeline.mapper(), pipeline.telemetry().world_from_local,
-             r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), 12.0);
+             r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), kPaintRadiusM);
 
   std::filesystem::create_directories(args.out_dir);
   const std::string png = (std::filesystem::path(args.out_dir) / (args.scenario + ".png")).string();
@@ -327,7 +362,12 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
     first_path.push_back(offroad::transform_point(fig.first_path_world_from_local.value_or(offroad::Pose2d{}), q));
   }
   write_figure(fig, scenario, first_path, r.driven, png);
+  return png;
+}
 
+/// The lines on stderr: the figure's path, the pipeline's counters and (threaded) the hand-overs.
+template <typename PipelineT>
+void print_counters(const PipelineT& pipeline, const std::string& png, const offroad::examples::ClosedLoopResult& r) {
   const offroad::PipelineCounters c = pipeline.telemetry().counters;
   std::fprintf(
       stderr,
@@ -338,13 +378,17 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
       static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.samples_slowed),
       static_cast<unsigned long long>(c.samples_infeasible), static_cast<unsigned long long>(c.tracker_fallbacks),
       r.stopped_cycles, r.max_position_error_m, r.final_goal_distance_m);
-  if constexpr (kThreaded) {
+  if constexpr (kThreaded<PipelineT>) {
     const auto& st = pipeline.stats();
     std::fprintf(
         stderr, "offroad_demo: threaded: scans handed over %llu (dropped %llu), snapshots used %llu (skipped %llu)\n",
         static_cast<unsigned long long>(st.scans_submitted), static_cast<unsigned long long>(st.scans_dropped),
         static_cast<unsigned long long>(st.snapshots_taken), static_cast<unsigned long long>(st.snapshots_skipped));
   }
+}
+
+/// The summary line on stdout (a contract: printed last).
+void print_summary(const Args& args, const std::string& controller, const offroad::examples::ClosedLoopResult& r) {
   const double cycle_max = r.cycle_ms.empty() ? 0.0 : *std::max_element(r.cycle_ms.begin(), r.cycle_ms.end());
   using offroad::examples::percentile;
   std::printf(
@@ -354,6 +398,30 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
       args.scenario.c_str(), controller.c_str(), r.arrived ? 1 : 0, r.collisions, r.min_clearance_m, r.time_s, r.path_m,
       r.cycles, percentile(r.map_ms, 0.5), percentile(r.plan_ms, 0.5), percentile(r.sample_ms, 0.5),
       percentile(r.control_ms, 0.5), cycle_max);
+}
+
+// One drive with either pipeline (the same components and parameters; see --threaded).
+template <typename PipelineT>
+int drive(const Args& args, const std::string& controller, const offroad::sim::Scenario& scenario,
+          const offroad::WarthogVlp32cPipelineParams& params) {
+  PipelineT pipeline(params);
+  offroad::examples::ClosedLoopOptions options;
+  options.vehicle.seed = args.seed;
+  options.lidar.seed = args.seed + 1000;
+  options.time_limit_s = time_limit_s(args, scenario);
+
+  Figure fig = make_figure(scenario);
+  Trace trace;
+  auto observe = [&](PipelineT& p, const offroad::sim::VehicleSimulator& car, const offroad::PipelineCommand& cmd,
+                     double t) {
+    trace.print_when_due(p, car, cmd, t);
+    record_for_figure(fig, p, scenario, car, cmd, t);
+  };
+  const offroad::examples::ClosedLoopResult r =
+      offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
+  const std::string png = finish_figure(fig, pipeline, args, scenario, r);
+  print_counters(pipeline, png, r);
+  print_summary(args, controller, r);
   return r.arrived && r.collisions == 0 ? 0 : 1;
 }
 

@@ -160,7 +160,7 @@ struct Digest {
   }
 };
 
-/// p50 / max of `v` (reordered in place).
+/// The median of `v` (the upper one of an even count), reordering `v` in place.
 double p50(std::vector<double>& v) {
   if (v.empty()) return 0.0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -237,7 +237,363 @@ MapAtObstacle map_at(const WarthogVlp32cPipeline& pipeline, const Driver& driver
   return m;
 }
 
+/// The task: drive to the goal, stop, go on into the next world.
 enum class Phase { kDriving, kSettling, kFlushing };
+
+/// The worlds, built once (the simulator's allocations stay out of the run): the four scenarios
+/// for two seeds.
+std::vector<offroad::sim::Scenario> build_worlds(std::uint64_t seed) {
+  std::vector<offroad::sim::Scenario> worlds;
+  for (std::uint64_t s = 0; s < 2; ++s) {
+    for (const auto name : offroad::sim::kScenarioNames) {
+      offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
+      sp.seed = seed + s;
+      worlds.push_back(offroad::sim::make_scenario(name, sp));
+    }
+  }
+  return worlds;
+}
+
+void print_config(const Args& args, std::size_t worlds, double warmup_s) {
+  std::printf("soak_config minutes=%g seed=%" PRIu64
+              " speed_mps=%g azimuth_step_deg=%g worlds=%zu warmup_s=%g gps=%s params=%s\n",
+              args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds, warmup_s, args.gps ? "on" : "off",
+              args.params_file.empty() ? "preset" : args.params_file.c_str());
+  std::fflush(stdout);
+}
+
+/// The preset at --speed, then the --params file on top.
+offroad::WarthogVlp32cPipelineParams pipeline_params(const Args& args) {
+  offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
+  if (!args.params_file.empty()) params = offroad::read_warthog_vlp32c_params(args.params_file, params);
+  return params;
+}
+
+offroad::examples::ClosedLoopDriverOptions driver_options(const Args& args) {
+  offroad::examples::ClosedLoopDriverOptions options;
+  options.lidar.azimuth_step_deg = args.azimuth_step_deg;
+  options.lidar.seed = args.seed + 1000;
+  options.allocation_count = &offroad::test::allocations;
+  options.feed_gps = args.gps;
+  return options;
+}
+
+/// Counts over the whole run.
+struct Totals {
+  long cycles = 0, nan_cycles = 0, legs = 0, arrivals = 0, timeouts = 0;
+  long allocs_warmup = 0, allocs_after = 0;
+  long status_counts[6] = {0, 0, 0, 0, 0, 0};
+  double cycle_ms_max = 0.0;
+  Digest digest;  ///< commands, trajectory, A* paths, then the final cost map
+};
+
+/// Memory, measured from the end of the warm-up on.
+struct MemoryWatch {
+  bool warm = false;
+  long rss_start = 0, rss_end = 0, rss_max_after = 0, vm_start = 0, vm_max_after = 0;
+};
+
+/// What the current simulated minute has seen (cleared by its line), and each minute's cycle p50.
+struct MinuteWindow {
+  std::vector<double> cycle_ms, map_ms;
+  long nan = 0, allocs = 0;
+  int minute = 0;
+  double next_report_s = 60.0;
+  int collisions_before = 0;
+  long process_allocs_seen = 0;
+  std::vector<double> cycle_ms_p50s;
+};
+
+/// Where the task stands: the current world, the phase and when it began.
+struct Leg {
+  std::size_t world = 0;
+  Phase phase = Phase::kDriving;
+  double phase_t0 = 0.0;
+  std::int64_t last_old_world_scan = -1;  ///< newest scan index when the vehicle entered the current world
+};
+
+/// One pipeline driving world after world; one control_period() per tick of the driver.
+class Soak {
+ public:
+  Soak(const Args& args, const std::vector<offroad::sim::Scenario>& worlds,
+       const offroad::WarthogVlp32cPipelineParams& params, WarthogVlp32cPipeline& pipeline, Driver& driver,
+       double warmup_s)
+      : args_(args), worlds_(worlds), params_(params), pipeline_(pipeline), driver_(driver), warmup_s_(warmup_s) {
+    // Reserved before the run: the bookkeeping allocates nothing per cycle.
+    minute_.cycle_ms.reserve(static_cast<std::size_t>(70.0 * pipeline_.params().control_rate_hz));
+    minute_.map_ms.reserve(static_cast<std::size_t>(70.0 * pipeline_.params().mapping_rate_hz));
+    minute_.cycle_ms_p50s.reserve(static_cast<std::size_t>(args_.minutes) + 2);
+  }
+
+  /// The first world and its goal.
+  void start() {
+    driver_.enter(worlds_[leg_.world], args_.seed);
+    driver_.set_goal_in_scenario(worlds_[leg_.world].goal_m);
+    totals_.allocs_warmup += driver_.call_allocations();
+    ++totals_.legs;
+    call_allocs_seen_ = driver_.call_allocations();
+    minute_.process_allocs_seen = offroad::test::allocations();
+    // OFFROAD_SOAK_TRACE_FROM=T: from simulated time T on, one line per control period on stderr
+    // (true and estimated poses, command, clearance, the nearest obstacle and what the map says
+    // at its centre) for diagnosing a collision line.
+    const char* trace_env = std::getenv("OFFROAD_SOAK_TRACE_FROM");
+    trace_from_s_ = trace_env != nullptr ? std::atof(trace_env) : std::numeric_limits<double>::infinity();
+  }
+
+  void run_until(double end_s) {
+    while (driver_.time_s() < end_s - 1e-9) control_period(end_s);
+  }
+
+  /// The final cost map closes the digest; then the detail and summary lines. Returns ok.
+  bool finish(std::chrono::steady_clock::time_point wall0);
+
+ private:
+  void control_period(double end_s);
+  bool outputs_have_nan(const offroad::examples::DriverCycle& c) const;
+  void count(const offroad::examples::DriverCycle& c, bool nan);
+  void print_collision(const offroad::examples::DriverCycle& c) const;
+  void print_trace(const offroad::examples::DriverCycle& c) const;
+  void add_to_digest(const offroad::PipelineCommand& cmd);
+  void advance_task(const offroad::PipelineCommand& cmd, double t);
+  void start_memory_watch_after_warmup(double t);
+  void report_minute(double t);
+
+  const Args& args_;
+  const std::vector<offroad::sim::Scenario>& worlds_;
+  const offroad::WarthogVlp32cPipelineParams& params_;
+  WarthogVlp32cPipeline& pipeline_;
+  Driver& driver_;
+  const double warmup_s_;
+  double trace_from_s_ = std::numeric_limits<double>::infinity();
+  long call_allocs_seen_ = 0;
+  Totals totals_;
+  MemoryWatch memory_;
+  MinuteWindow minute_;
+  Leg leg_;
+};
+
+void Soak::control_period(double end_s) {
+  const offroad::examples::DriverCycle& c = driver_.tick();
+  ++totals_.cycles;
+  count(c, outputs_have_nan(c));
+  if (c.collided) print_collision(c);
+  if (c.t_s >= trace_from_s_) print_trace(c);
+  ++totals_.status_counts[static_cast<int>(c.command.status)];
+  add_to_digest(c.command);
+  const double t = driver_.time_s();
+  advance_task(c.command, t);
+  start_memory_watch_after_warmup(t);
+  // One line per simulated minute, and the last, partial one.
+  if (t >= minute_.next_report_s - 1e-9 || t >= end_s - 1e-9) report_minute(t);
+}
+
+/// NaN in a command, the pose estimate, the pose the pipeline used, or the cost map when it mapped.
+bool Soak::outputs_have_nan(const offroad::examples::DriverCycle& c) const {
+  const offroad::PipelineCommand& cmd = c.command;
+  bool nan = !std::isfinite(cmd.speed_mps) || !std::isfinite(cmd.yaw_rate_radps);
+  const offroad::Pose2d est = pipeline_.fusion().pose();
+  nan |= !std::isfinite(est.x) || !std::isfinite(est.y) || !std::isfinite(est.yaw);
+  if (cmd.status != PipelineStatus::kWaitingForMap && cmd.status != PipelineStatus::kNoGoal) {
+    const offroad::Pose2d used = pipeline_.telemetry().pose;
+    nan |= !std::isfinite(used.x) || !std::isfinite(used.y) || !std::isfinite(used.yaw);
+  }
+  if (c.mapped) nan |= cost_map_has_nan(pipeline_.mapper());
+  return nan;
+}
+
+/// The period's NaN, its allocations (inside tick() and in the calls between ticks) and timings.
+void Soak::count(const offroad::examples::DriverCycle& c, bool nan) {
+  totals_.nan_cycles += nan ? 1 : 0;
+  minute_.nan += nan ? 1 : 0;
+  const long allocs = c.allocations + (driver_.call_allocations() - call_allocs_seen_);
+  call_allocs_seen_ = driver_.call_allocations();
+  (memory_.warm ? totals_.allocs_after : totals_.allocs_warmup) += allocs;
+  minute_.allocs += allocs;
+  minute_.cycle_ms.push_back(c.cycle_ms);
+  if (c.mapped) minute_.map_ms.push_back(pipeline_.telemetry().times.map_ms);
+  totals_.cycle_ms_max = std::max(totals_.cycle_ms_max, c.cycle_ms);
+}
+
+void Soak::print_collision(const offroad::examples::DriverCycle& c) const {
+  const offroad::sim::Scenario& world = worlds_[leg_.world];
+  const offroad::Pose2d p = driver_.true_pose();
+  const offroad::Pose2d e = pipeline_.fusion().pose();
+  const Touched t = touched(world.world, driver_.vehicle());
+  const MapAtObstacle m = map_at(pipeline_, driver_, t);  // what the map said there
+  std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
+              " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
+              "status=%s obstacle=%s obstacle_x=%.2f obstacle_y=%.2f obstacle_height_m=%.2f clearance_m=%.3f "
+              "estimate_error_m=%.2f map_certainty=%.2f map_cost=%g\n",
+              c.t_s, totals_.legs, world.name.c_str(), world.seed, driver_.leg_time_s(), p.x, p.y,
+              driver_.true_speed_mps(), offroad::to_string(c.command.status), t.kind, t.x, t.y, t.height_m,
+              driver_.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(m.certainty),
+              static_cast<double>(m.cost));
+}
+
+void Soak::print_trace(const offroad::examples::DriverCycle& c) const {
+  const offroad::PipelineCommand& cmd = c.command;
+  const offroad::Pose2d p = driver_.true_pose();
+  const offroad::Pose2d l = pipeline_.telemetry().pose;
+  const offroad::Pose2d w = pipeline_.telemetry().world_pose;
+  const Touched t = touched(worlds_[leg_.world].world, driver_.vehicle());
+  const MapAtObstacle m = map_at(pipeline_, driver_, t);
+  std::fprintf(stderr,
+               "trace t=%.3f leg_t=%.2f true=(%.2f,%.2f,%.3f) world=(%.2f,%.2f,%.3f) local=(%.2f,%.2f,%.3f) "
+               "status=%s cmd=(%.2f,%.2f) v=%.2f clear=%.3f obstacle=%s(%.2f,%.2f) map_cert=%.2f map_cost=%g "
+               "near_cert=%.2f near_obst=%.2f near_lethal=%d scans=%d lethal_traj=%zu\n",
+               c.t_s, driver_.leg_time_s(), p.x, p.y, p.yaw, w.x, w.y, w.yaw, l.x, l.y, l.yaw,
+               offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, driver_.true_speed_mps(),
+               driver_.vehicle().clearance_m(), t.kind, t.x, t.y, m.inside ? static_cast<double>(m.certainty) : -1.0,
+               m.inside ? static_cast<double>(m.cost) : -1.0, static_cast<double>(m.near_certainty),
+               static_cast<double>(m.near_obstacle), m.near_lethal,
+               static_cast<int>(pipeline_.mapper().ring().scans_held()),
+               pipeline_.telemetry().sampler_result != nullptr ? pipeline_.telemetry().sampler_result->lethal : 0);
+}
+
+/// The command, the true pose and, when it planned, the A* path.
+void Soak::add_to_digest(const offroad::PipelineCommand& cmd) {
+  Digest& digest = totals_.digest;
+  digest.value(cmd.speed_mps);
+  digest.value(cmd.yaw_rate_radps);
+  digest.value(static_cast<int>(cmd.status));
+  const offroad::Pose2d truth = driver_.true_pose();
+  digest.value(truth.x);
+  digest.value(truth.y);
+  digest.value(truth.yaw);
+  if (cmd.planned) {
+    for (const Eigen::Vector2d& p : pipeline_.path().result.points) digest.bytes(p.data(), sizeof(double) * 2);
+  }
+}
+
+void Soak::advance_task(const offroad::PipelineCommand& cmd, double t) {
+  switch (leg_.phase) {
+    case Phase::kDriving:
+      if (cmd.status == PipelineStatus::kArrived || driver_.leg_time_s() > args_.leg_time_limit_s) {
+        (cmd.status == PipelineStatus::kArrived ? totals_.arrivals : totals_.timeouts) += 1;
+        leg_.phase = Phase::kSettling;
+        leg_.phase_t0 = t;
+      }
+      break;
+    case Phase::kSettling:  // until the wheels stand still (or 3 s)
+      if ((std::abs(driver_.true_speed_mps()) < 0.02 && std::abs(driver_.vehicle().state().yaw_rate_radps) < 0.02) ||
+          t - leg_.phase_t0 > 3.0) {
+        leg_.world = (leg_.world + 1) % worlds_.size();
+        driver_.enter(worlds_[leg_.world], args_.seed + static_cast<std::uint64_t>(totals_.legs));
+        leg_.phase = Phase::kFlushing;
+        leg_.phase_t0 = t;
+        leg_.last_old_world_scan = pipeline_.mapper().ring().newest_scan();
+      }
+      break;
+    case Phase::kFlushing: {  // the old goal (arrived) while the old world leaves the ring of scans
+      // A standing vehicle pushes a scan only every max_replacements + 1 scans (the others
+      // replace the newest), so the ring is flushed when its oldest scan is newer than the
+      // last one of the old world, not after a fixed time (20 s at most).
+      const offroad::CircularMapBuffer& ring = pipeline_.mapper().ring();
+      const bool flushed = ring.newest_scan() - ring.scans_held() + 1 > leg_.last_old_world_scan;
+      if ((flushed && t - leg_.phase_t0 >= 1.2) || t - leg_.phase_t0 >= 20.0) {
+        // A world swapped under a standing vehicle is this harness's artefact: the lethal
+        // memory (lethal_memory_radius_m) would keep the old world's obstacles in the blind
+        // zone, where no new scan observes them. Forget the map; the next scan rebuilds it.
+        if (params_.mapper.lethal_memory_radius_m > 0.0) driver_.clear_map();
+        driver_.set_goal_in_scenario(worlds_[leg_.world].goal_m);
+        ++totals_.legs;
+        leg_.phase = Phase::kDriving;
+      }
+      break;
+    }
+  }
+}
+
+void Soak::start_memory_watch_after_warmup(double t) {
+  if (memory_.warm || t < warmup_s_ - 1e-9) return;
+  memory_.warm = true;
+  const Memory m = memory();
+  memory_.rss_start = m.rss_kb;
+  memory_.vm_start = m.vm_kb;
+}
+
+void Soak::report_minute(double t) {
+  ++minute_.minute;
+  const Memory mem = memory();
+  const long rss = mem.rss_kb;
+  const long all_allocs = offroad::test::allocations() - minute_.process_allocs_seen;
+  minute_.process_allocs_seen = offroad::test::allocations();
+  if (memory_.warm) memory_.rss_max_after = std::max(memory_.rss_max_after, rss);
+  if (memory_.warm) memory_.vm_max_after = std::max(memory_.vm_max_after, mem.vm_kb);
+  memory_.rss_end = rss;
+  const long minute_collisions = driver_.collisions() - minute_.collisions_before;
+  minute_.collisions_before = driver_.collisions();
+  double cycle_max = 0.0;
+  for (double v : minute_.cycle_ms) cycle_max = std::max(cycle_max, v);
+  const double cp50 = p50(minute_.cycle_ms);
+  const double mp50 = p50(minute_.map_ms);
+  minute_.cycle_ms_p50s.push_back(cp50);
+  std::printf(
+      "minute=%d t_s=%.1f cycles=%ld legs=%ld arrived=%ld collisions=%ld nan=%ld allocs=%ld allocs_process=%ld "
+      "rss_kb=%ld vm_kb=%ld cycle_ms_p50=%.3f cycle_ms_max=%.3f map_ms_p50=%.3f distance_m=%.0f\n",
+      minute_.minute, t, totals_.cycles, totals_.legs, totals_.arrivals, minute_collisions, minute_.nan, minute_.allocs,
+      all_allocs, rss, mem.vm_kb, cp50, cycle_max, mp50, driver_.distance_m());
+  std::fflush(stdout);
+  minute_.cycle_ms.clear();
+  minute_.map_ms.clear();
+  minute_.nan = minute_.allocs = 0;
+  minute_.next_report_s += 60.0;
+}
+
+bool Soak::finish(std::chrono::steady_clock::time_point wall0) {
+  if (memory_.rss_start == 0) memory_.rss_start = memory_.rss_end;
+  const auto& cost = pipeline_.mapper().cost();
+  totals_.digest.bytes(cost.data(), sizeof(float) * static_cast<std::size_t>(cost.size()));
+
+  const std::vector<double>& p50s = minute_.cycle_ms_p50s;
+  const int collisions = driver_.collisions();
+  const double first = p50s.empty() ? 0.0 : p50s.front();
+  const double last = p50s.empty() ? 0.0 : p50s.back();
+  const bool rss_flat = memory_.rss_max_after - memory_.rss_start <= kRssToleranceKb &&
+                        memory_.vm_max_after - memory_.vm_start <= kVmToleranceKb;
+  // Against the median minute, not the first alone: a minute's p50 moves by +-30 % with the mix of
+  // worlds driven in it (forest plans differ from cones plans), while a cost that grows with the run
+  // time keeps growing. The 0.1 ms absorbs timer and scheduler noise at sub-millisecond p50s.
+  std::vector<double> sorted_p50 = p50s;
+  const double median_p50 = p50(sorted_p50);
+  const bool time_flat = last <= 1.5 * median_p50 + 0.1;
+  const bool ok = collisions == 0 && totals_.nan_cycles == 0 && totals_.allocs_after == 0 && rss_flat && time_flat;
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const offroad::PipelineCounters k = pipeline_.telemetry().counters;
+  const long* statuses = totals_.status_counts;
+  std::printf(
+      "soak_detail legs=%ld arrived=%ld timeouts=%ld distance_m=%.0f allocs_warmup=%ld allocs_after_warmup=%ld "
+      "rss_kb_max_after_warmup=%ld cycle_ms_max=%.3f driving=%ld slowed=%ld stopped=%ld arrived_cycles=%ld "
+      "plans=%" PRIu64 " replans_on_demand=%" PRIu64 " plans_kept=%" PRIu64 " budget_hits=%" PRIu64
+      " samples_slowed=%" PRIu64 " samples_infeasible=%" PRIu64 " tracker_fallbacks=%" PRIu64
+      " cycle_ms_p50_median=%.3f rss_flat=%d time_flat=%d wall_s=%.1f digest=%016" PRIx64 "\n",
+      totals_.legs, totals_.arrivals, totals_.timeouts, driver_.distance_m(), totals_.allocs_warmup,
+      totals_.allocs_after, memory_.rss_max_after, totals_.cycle_ms_max,
+      statuses[static_cast<int>(PipelineStatus::kDriving)], statuses[static_cast<int>(PipelineStatus::kSlowed)],
+      statuses[static_cast<int>(PipelineStatus::kStopped)], statuses[static_cast<int>(PipelineStatus::kArrived)],
+      k.plans, k.replans_on_demand, k.plans_kept, k.plans_budget_exhausted, k.samples_slowed, k.samples_infeasible,
+      k.tracker_fallbacks, median_p50, rss_flat ? 1 : 0, time_flat ? 1 : 0, wall_s, totals_.digest.h);
+  std::printf(
+      "soak minutes=%g cycles=%ld collisions=%d nan=%ld rss_kb_start=%ld rss_kb_end=%ld cycle_ms_p50_first=%.3f "
+      "cycle_ms_p50_last=%.3f ok=%d\n",
+      args_.minutes, totals_.cycles, collisions, totals_.nan_cycles, memory_.rss_start, memory_.rss_end, first, last,
+      ok ? 1 : 0);
+  return ok;
+}
+
+/// The whole run after the arguments; throws on a bad parameter file.
+int soak(const Args& args, std::chrono::steady_clock::time_point wall0) {
+  const std::vector<offroad::sim::Scenario> worlds = build_worlds(args.seed);
+  const double warmup_s = std::min(60.0 * args.warmup_minutes, 30.0 * args.minutes);
+  print_config(args, worlds.size(), warmup_s);
+  const offroad::WarthogVlp32cPipelineParams params = pipeline_params(args);
+  WarthogVlp32cPipeline pipeline(params);
+  Driver driver(pipeline, driver_options(args));
+  Soak run(args, worlds, params, pipeline, driver, warmup_s);
+  run.start();
+  run.run_until(60.0 * args.minutes);
+  return run.finish(wall0) ? 0 : 1;
+}
 
 }  // namespace
 
@@ -247,247 +603,7 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, args, problem)) return usage(problem);
   const auto wall0 = std::chrono::steady_clock::now();
   try {
-    // ---- the worlds, built once (the simulator's allocations stay out of the run) ----------------
-    std::vector<offroad::sim::Scenario> worlds;
-    for (std::uint64_t s = 0; s < 2; ++s) {
-      for (const auto name : offroad::sim::kScenarioNames) {
-        offroad::sim::ScenarioParams sp = offroad::warthog_scenario_params();
-        sp.seed = args.seed + s;
-        worlds.push_back(offroad::sim::make_scenario(name, sp));
-      }
-    }
-    const double warmup_s = std::min(60.0 * args.warmup_minutes, 30.0 * args.minutes);
-    std::printf("soak_config minutes=%g seed=%" PRIu64
-                " speed_mps=%g azimuth_step_deg=%g worlds=%zu warmup_s=%g gps=%s params=%s\n",
-                args.minutes, args.seed, args.speed_mps, args.azimuth_step_deg, worlds.size(), warmup_s,
-                args.gps ? "on" : "off", args.params_file.empty() ? "preset" : args.params_file.c_str());
-    std::fflush(stdout);
-
-    offroad::WarthogVlp32cPipelineParams params = offroad::warthog_vlp32c_pipeline_params(args.speed_mps);
-    if (!args.params_file.empty()) params = offroad::read_warthog_vlp32c_params(args.params_file, params);
-    WarthogVlp32cPipeline pipeline(params);
-    offroad::examples::ClosedLoopDriverOptions options;
-    options.lidar.azimuth_step_deg = args.azimuth_step_deg;
-    options.lidar.seed = args.seed + 1000;
-    options.allocation_count = &offroad::test::allocations;
-    options.feed_gps = args.gps;
-    Driver driver(pipeline, options);
-
-    const double end_s = 60.0 * args.minutes;
-    const double control_hz = pipeline.params().control_rate_hz;
-    std::vector<double> minute_cycle_ms, minute_map_ms;
-    minute_cycle_ms.reserve(static_cast<std::size_t>(70.0 * control_hz));
-    minute_map_ms.reserve(static_cast<std::size_t>(70.0 * pipeline.params().mapping_rate_hz));
-    std::vector<double> minute_p50;
-    minute_p50.reserve(static_cast<std::size_t>(args.minutes) + 2);
-
-    long cycles = 0, nan_cycles = 0, legs = 0, arrivals = 0, timeouts = 0;
-    long allocs_warmup = 0, allocs_after = 0;
-    long status_counts[6] = {0, 0, 0, 0, 0, 0};
-    double cycle_ms_max_all = 0.0;
-    long rss_start = 0, rss_end = 0, rss_max_after = 0, vm_start = 0, vm_max_after = 0;
-    Digest digest;
-
-    std::size_t world = 0;
-    driver.enter(worlds[world], args.seed);
-    driver.set_goal_in_scenario(worlds[world].goal_m);
-    allocs_warmup += driver.call_allocations();
-    ++legs;
-    Phase phase = Phase::kDriving;
-    double phase_t0 = 0.0;
-    std::int64_t last_old_world_scan = -1;  // newest scan index when the vehicle entered the current world
-    double next_report_s = 60.0;
-    int minute = 0;
-    long minute_nan = 0, minute_allocs = 0;
-    int collisions_before = 0;
-    long call_allocs_seen = driver.call_allocations();
-    bool warm = false;
-    long process_allocs_seen = offroad::test::allocations();
-    // OFFROAD_SOAK_TRACE_FROM=T: from simulated time T on, one line per control period on stderr
-    // (true and estimated poses, command, clearance, the nearest obstacle and what the map says
-    // at its centre) for diagnosing a collision line.
-    const char* trace_env = std::getenv("OFFROAD_SOAK_TRACE_FROM");
-    const double trace_from_s = trace_env != nullptr ? std::atof(trace_env) : std::numeric_limits<double>::infinity();
-
-    while (driver.time_s() < end_s - 1e-9) {
-      const offroad::examples::DriverCycle& c = driver.tick();
-      ++cycles;
-      const offroad::PipelineCommand& cmd = c.command;
-      // ---- checks on every output ----
-      bool nan = !std::isfinite(cmd.speed_mps) || !std::isfinite(cmd.yaw_rate_radps);
-      const offroad::Pose2d est = pipeline.fusion().pose();
-      nan |= !std::isfinite(est.x) || !std::isfinite(est.y) || !std::isfinite(est.yaw);
-      if (cmd.status != PipelineStatus::kWaitingForMap && cmd.status != PipelineStatus::kNoGoal) {
-        const offroad::Pose2d used = pipeline.telemetry().pose;
-        nan |= !std::isfinite(used.x) || !std::isfinite(used.y) || !std::isfinite(used.yaw);
-      }
-      if (c.mapped) nan |= cost_map_has_nan(pipeline.mapper());
-      nan_cycles += nan ? 1 : 0;
-      minute_nan += nan ? 1 : 0;
-      const long allocs = c.allocations + (driver.call_allocations() - call_allocs_seen);
-      call_allocs_seen = driver.call_allocations();
-      (warm ? allocs_after : allocs_warmup) += allocs;
-      minute_allocs += allocs;
-      minute_cycle_ms.push_back(c.cycle_ms);
-      if (c.mapped) minute_map_ms.push_back(pipeline.telemetry().times.map_ms);
-      cycle_ms_max_all = std::max(cycle_ms_max_all, c.cycle_ms);
-      if (c.collided) {
-        const offroad::Pose2d p = driver.true_pose();
-        const offroad::Pose2d e = pipeline.fusion().pose();
-        const Touched t = touched(worlds[world].world, driver.vehicle());
-        const MapAtObstacle m = map_at(pipeline, driver, t);  // what the map said there
-        std::printf("collision t_s=%.2f leg=%ld world=%s seed=%" PRIu64
-                    " leg_time_s=%.2f x=%.2f y=%.2f speed_mps=%.2f "
-                    "status=%s obstacle=%s obstacle_x=%.2f obstacle_y=%.2f obstacle_height_m=%.2f clearance_m=%.3f "
-                    "estimate_error_m=%.2f map_certainty=%.2f map_cost=%g\n",
-                    c.t_s, legs, worlds[world].name.c_str(), worlds[world].seed, driver.leg_time_s(), p.x, p.y,
-                    driver.true_speed_mps(), offroad::to_string(cmd.status), t.kind, t.x, t.y, t.height_m,
-                    driver.vehicle().clearance_m(), std::hypot(e.x - p.x, e.y - p.y), static_cast<double>(m.certainty),
-                    static_cast<double>(m.cost));
-      }
-      if (c.t_s >= trace_from_s) {
-        const offroad::Pose2d p = driver.true_pose();
-        const offroad::Pose2d l = pipeline.telemetry().pose;
-        const offroad::Pose2d w = pipeline.telemetry().world_pose;
-        const Touched t = touched(worlds[world].world, driver.vehicle());
-        const MapAtObstacle m = map_at(pipeline, driver, t);
-        std::fprintf(stderr,
-                     "trace t=%.3f leg_t=%.2f true=(%.2f,%.2f,%.3f) world=(%.2f,%.2f,%.3f) local=(%.2f,%.2f,%.3f) "
-                     "status=%s cmd=(%.2f,%.2f) v=%.2f clear=%.3f obstacle=%s(%.2f,%.2f) map_cert=%.2f map_cost=%g "
-                     "near_cert=%.2f near_obst=%.2f near_lethal=%d scans=%d lethal_traj=%zu\n",
-                     c.t_s, driver.leg_time_s(), p.x, p.y, p.yaw, w.x, w.y, w.yaw, l.x, l.y, l.yaw,
-                     offroad::to_string(cmd.status), cmd.speed_mps, cmd.yaw_rate_radps, driver.true_speed_mps(),
-                     driver.vehicle().clearance_m(), t.kind, t.x, t.y,
-                     m.inside ? static_cast<double>(m.certainty) : -1.0, m.inside ? static_cast<double>(m.cost) : -1.0,
-                     static_cast<double>(m.near_certainty), static_cast<double>(m.near_obstacle), m.near_lethal,
-                     static_cast<int>(pipeline.mapper().ring().scans_held()),
-                     pipeline.telemetry().sampler_result != nullptr ? pipeline.telemetry().sampler_result->lethal : 0);
-      }
-      ++status_counts[static_cast<int>(cmd.status)];
-      // ---- the digest: commands, trajectory, A* paths ----
-      digest.value(cmd.speed_mps);
-      digest.value(cmd.yaw_rate_radps);
-      digest.value(static_cast<int>(cmd.status));
-      const offroad::Pose2d truth = driver.true_pose();
-      digest.value(truth.x);
-      digest.value(truth.y);
-      digest.value(truth.yaw);
-      if (cmd.planned) {
-        for (const Eigen::Vector2d& p : pipeline.path().result.points) digest.bytes(p.data(), sizeof(double) * 2);
-      }
-
-      // ---- the task: drive to the goal, stop, go on into the next world ----
-      const double t = driver.time_s();
-      switch (phase) {
-        case Phase::kDriving:
-          if (cmd.status == PipelineStatus::kArrived || driver.leg_time_s() > args.leg_time_limit_s) {
-            (cmd.status == PipelineStatus::kArrived ? arrivals : timeouts) += 1;
-            phase = Phase::kSettling;
-            phase_t0 = t;
-          }
-          break;
-        case Phase::kSettling:  // until the wheels stand still (or 3 s)
-          if ((std::abs(driver.true_speed_mps()) < 0.02 && std::abs(driver.vehicle().state().yaw_rate_radps) < 0.02) ||
-              t - phase_t0 > 3.0) {
-            world = (world + 1) % worlds.size();
-            driver.enter(worlds[world], args.seed + static_cast<std::uint64_t>(legs));
-            phase = Phase::kFlushing;
-            phase_t0 = t;
-            last_old_world_scan = pipeline.mapper().ring().newest_scan();
-          }
-          break;
-        case Phase::kFlushing: {  // the old goal (arrived) while the old world leaves the ring of scans
-          // A standing vehicle pushes a scan only every max_replacements + 1 scans (the others
-          // replace the newest), so the ring is flushed when its oldest scan is newer than the
-          // last one of the old world, not after a fixed time (20 s at most).
-          const offroad::CircularMapBuffer& ring = pipeline.mapper().ring();
-          const bool flushed = ring.newest_scan() - ring.scans_held() + 1 > last_old_world_scan;
-          if ((flushed && t - phase_t0 >= 1.2) || t - phase_t0 >= 20.0) {
-            // A world swapped under a standing vehicle is this harness's artefact: the lethal
-            // memory (lethal_memory_radius_m) would keep the old world's obstacles in the blind
-            // zone, where no new scan observes them. Forget the map; the next scan rebuilds it.
-            if (params.mapper.lethal_memory_radius_m > 0.0) driver.clear_map();
-            driver.set_goal_in_scenario(worlds[world].goal_m);
-            ++legs;
-            phase = Phase::kDriving;
-          }
-          break;
-        }
-      }
-
-      if (!warm && t >= warmup_s - 1e-9) {
-        warm = true;
-        const Memory m = memory();
-        rss_start = m.rss_kb;
-        vm_start = m.vm_kb;
-      }
-      // ---- one line per simulated minute (and the last, partial one) ----
-      if (t >= next_report_s - 1e-9 || t >= end_s - 1e-9) {
-        ++minute;
-        const Memory mem = memory();
-        const long rss = mem.rss_kb;
-        const long all_allocs = offroad::test::allocations() - process_allocs_seen;
-        process_allocs_seen = offroad::test::allocations();
-        if (warm) rss_max_after = std::max(rss_max_after, rss);
-        if (warm) vm_max_after = std::max(vm_max_after, mem.vm_kb);
-        rss_end = rss;
-        const long minute_collisions = driver.collisions() - collisions_before;
-        collisions_before = driver.collisions();
-        double cycle_max = 0.0;
-        for (double v : minute_cycle_ms) cycle_max = std::max(cycle_max, v);
-        const double cp50 = p50(minute_cycle_ms);
-        const double mp50 = p50(minute_map_ms);
-        minute_p50.push_back(cp50);
-        std::printf(
-            "minute=%d t_s=%.1f cycles=%ld legs=%ld arrived=%ld collisions=%ld nan=%ld allocs=%ld allocs_process=%ld "
-            "rss_kb=%ld vm_kb=%ld cycle_ms_p50=%.3f cycle_ms_max=%.3f map_ms_p50=%.3f distance_m=%.0f\n",
-            minute, t, cycles, legs, arrivals, minute_collisions, minute_nan, minute_allocs, all_allocs, rss, mem.vm_kb,
-            cp50, cycle_max, mp50, driver.distance_m());
-        std::fflush(stdout);
-        minute_cycle_ms.clear();
-        minute_map_ms.clear();
-        minute_nan = minute_allocs = 0;
-        next_report_s += 60.0;
-      }
-    }
-    if (rss_start == 0) rss_start = rss_end;
-
-    // The final cost map closes the digest.
-    {
-      const auto& cost = pipeline.mapper().cost();
-      digest.bytes(cost.data(), sizeof(float) * static_cast<std::size_t>(cost.size()));
-    }
-    const int collisions = driver.collisions();
-    const double first = minute_p50.empty() ? 0.0 : minute_p50.front();
-    const double last = minute_p50.empty() ? 0.0 : minute_p50.back();
-    const bool rss_flat = rss_max_after - rss_start <= kRssToleranceKb && vm_max_after - vm_start <= kVmToleranceKb;
-    // Against the median minute, not the first alone: a minute's p50 moves by +-30 % with the mix of
-    // worlds driven in it (forest plans differ from cones plans), while a cost that grows with the run
-    // time keeps growing. The 0.1 ms absorbs timer and scheduler noise at sub-millisecond p50s.
-    std::vector<double> sorted_p50 = minute_p50;
-    const double median_p50 = p50(sorted_p50);
-    const bool time_flat = last <= 1.5 * median_p50 + 0.1;
-    const bool ok = collisions == 0 && nan_cycles == 0 && allocs_after == 0 && rss_flat && time_flat;
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const offroad::PipelineCounters k = pipeline.telemetry().counters;
-    std::printf(
-        "soak_detail legs=%ld arrived=%ld timeouts=%ld distance_m=%.0f allocs_warmup=%ld allocs_after_warmup=%ld "
-        "rss_kb_max_after_warmup=%ld cycle_ms_max=%.3f driving=%ld slowed=%ld stopped=%ld arrived_cycles=%ld "
-        "plans=%" PRIu64 " replans_on_demand=%" PRIu64 " plans_kept=%" PRIu64 " budget_hits=%" PRIu64
-        " samples_slowed=%" PRIu64 " samples_infeasible=%" PRIu64 " tracker_fallbacks=%" PRIu64
-        " cycle_ms_p50_median=%.3f rss_flat=%d time_flat=%d wall_s=%.1f digest=%016" PRIx64 "\n",
-        legs, arrivals, timeouts, driver.distance_m(), allocs_warmup, allocs_after, rss_max_after, cycle_ms_max_all,
-        status_counts[static_cast<int>(PipelineStatus::kDriving)],
-        status_counts[static_cast<int>(PipelineStatus::kSlowed)],
-        status_counts[static_cast<int>(PipelineStatus::kStopped)],
-        status_counts[static_cast<int>(PipelineStatus::kArrived)], k.plans, k.replans_on_demand, k.plans_kept,
-        k.plans_budget_exhausted, k.samples_slowed, k.samples_infeasible, k.tracker_fallbacks, median_p50,
-        rss_flat ? 1 : 0, time_flat ? 1 : 0, wall_s, digest.h);
-    std::printf(
-        "soak minutes=%g cycles=%ld collisions=%d nan=%ld rss_kb_start=%ld rss_kb_end=%ld cycle_ms_p50_first=%.3f "
-        "cycle_ms_p50_last=%.3f ok=%d\n",
-        args.minutes, cycles, collisions, nan_cycles, rss_start, rss_end, first, last, ok ? 1 : 0);
-    return ok ? 0 : 1;
+    return soak(args, wall0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "offroad_soak: %s\n", e.what());
     return 2;

@@ -23,6 +23,8 @@
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
 
+#include "common/fusion_feed.hpp"
+
 namespace offroad::examples {
 
 struct ClosedLoopOptions {
@@ -77,127 +79,152 @@ inline double percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
+namespace detail {
+
+/// One closed-loop run's state between control periods: the simulated vehicle and lidar, the
+/// clock, and (threaded pipelines) the lockstep with the mapping thread.
+template <typename PipelineT>
+class ClosedLoopRun {
+ public:
+  static constexpr bool kThreaded = IsThreadedPipeline<PipelineT>::value;
+
+  ClosedLoopRun(const sim::Scenario& scenario, PipelineT& pipeline, const ClosedLoopOptions& options)
+      : scenario_(scenario),
+        pipeline_(pipeline),
+        options_(options),
+        car_(scenario.world, scenario.start, options.vehicle),
+        lidar_(options.lidar),
+        control_dt_(1.0 / pipeline.params().control_rate_hz),
+        scan_dt_(1.0 / pipeline.params().mapping_rate_hz) {
+    points_.reserve(70000);
+    reset_fusion_at_start(pipeline_.fusion(), 0.0, car_, scenario_, options_.vehicle);
+    pipeline_.set_goal(scenario_.goal_m);
+    if constexpr (kThreaded) pipeline_.set_snapshot_policy(SnapshotPolicy::kOnWait);
+  }
+
+  double time_s() const { return t_; }
+  const sim::VehicleSimulator& vehicle() const { return car_; }
+  ClosedLoopResult& result() { return out_; }
+
+  /// A scan when due: the true world from the true sensor pose, placed by the pipeline with the
+  /// estimate. Returns the wall time of add_scan() when it mapped, ms (else 0).
+  double scan_if_due() {
+    if (t_ + 1e-9 < next_scan_) return 0.0;
+    next_scan_ += scan_dt_;
+    lidar_.scan(scenario_.world, car_.world_from_sensor(options_.mount), points_);
+    const auto a = Clock::now();
+    const bool mapped = pipeline_.add_scan(t_, points_, car_.state().z_m);
+    const auto b = Clock::now();
+    if (!mapped) return 0.0;
+    if constexpr (kThreaded) {
+      steps_to_wait_ = options_.threaded_map_latency_steps;
+    } else {
+      out_.map_ms.push_back(pipeline_.telemetry().times.map_ms);
+    }
+    return ms(a, b);
+  }
+
+  /// Threaded pipelines: waits for the last scan's map once its latency has passed. Not counted in
+  /// the cycle: the wait stands for the time the mapping thread has on a robot.
+  void wait_for_map_when_due() {
+    if constexpr (kThreaded) {
+      if (steps_to_wait_ == 0) {
+        pipeline_.wait_for_mapping();
+        const auto& snapshot = pipeline_.snapshot();
+        if (snapshot.mapped && snapshot.sequence != timed_snapshot_)
+          out_.map_ms.push_back(pipeline_.telemetry().times.map_ms);
+        timed_snapshot_ = snapshot.sequence;
+      }
+      if (steps_to_wait_ >= 0) --steps_to_wait_;
+    }
+  }
+
+  /// step() and its timings; `scan_ms` is this period's add_scan() time.
+  const PipelineCommand& step(double scan_ms) {
+    const auto a = Clock::now();
+    cmd_ = pipeline_.step(t_);
+    const auto b = Clock::now();
+    const auto times = pipeline_.telemetry().times;
+    if (cmd_.planned) out_.plan_ms.push_back(times.plan_ms);
+    if (cmd_.sampled) out_.sample_ms.push_back(times.sample_ms);
+    if (cmd_.status == PipelineStatus::kDriving || cmd_.status == PipelineStatus::kSlowed) {
+      out_.control_ms.push_back(times.control_ms);
+    }
+    out_.cycle_ms.push_back(scan_ms + ms(a, b));
+    if (cmd_.status == PipelineStatus::kStopped) ++out_.stopped_cycles;
+    if (cmd_.status == PipelineStatus::kSlowed) ++out_.slowed_cycles;
+    ++out_.cycles;
+    return cmd_;
+  }
+
+  /// The vehicle through one control period under the last command, the EKF fed at every substep.
+  void drive() {
+    const double sim_dt = control_dt_ / options_.substeps;
+    for (int k = 0; k < options_.substeps; ++k) {
+      feed_fusion(pipeline_.fusion(), car_.step(cmd_.speed_mps, cmd_.yaw_rate_radps, sim_dt), options_,
+                  SimulatorFrame{}, true);
+    }
+    t_ += control_dt_;
+    const Eigen::Vector2d truth(car_.state().pose.x, car_.state().pose.y);
+    const Pose2d est = pipeline_.fusion().pose();
+    out_.driven.push_back(truth);
+    out_.estimated.emplace_back(est.x, est.y);
+    out_.max_position_error_m = std::max(out_.max_position_error_m, (truth - out_.estimated.back()).norm());
+  }
+
+  ClosedLoopResult finish() {
+    out_.collisions = car_.collisions();
+    out_.min_clearance_m = car_.min_clearance_m();
+    out_.time_s = t_;
+    out_.path_m = car_.distance_travelled_m();
+    out_.final_goal_distance_m = (Eigen::Vector2d(car_.state().pose.x, car_.state().pose.y) - scenario_.goal_m).norm();
+    return std::move(out_);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double ms(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  }
+
+  const sim::Scenario& scenario_;
+  PipelineT& pipeline_;
+  const ClosedLoopOptions& options_;
+  ClosedLoopResult out_;
+  sim::VehicleSimulator car_;
+  sim::LidarSimulator lidar_;
+  std::vector<Eigen::Vector3f> points_;
+  const double control_dt_;
+  const double scan_dt_;
+  double t_ = 0.0;
+  double next_scan_ = 0.0;
+  PipelineCommand cmd_;
+  int steps_to_wait_ = -1;            // threaded: control periods until step() must see the last scan's map
+  std::uint64_t timed_snapshot_ = 0;  // threaded: last snapshot whose map time was recorded
+};
+
+}  // namespace detail
+
 /// Runs `pipeline` (goal set here to the scenario's) in the scenario's world; Pipeline or
 /// ThreadedPipeline (lockstep, see ClosedLoopOptions::threaded_map_latency_steps). `observe(pipeline,
 /// vehicle, command, t)` is called after every control period (for figures); may be a no-op.
 template <typename PipelineT, typename Observer>
 ClosedLoopResult run_closed_loop(const sim::Scenario& scenario, PipelineT& pipeline, const ClosedLoopOptions& options,
                                  Observer&& observe) {
-  using Clock = std::chrono::steady_clock;
-  const auto ms = [](Clock::time_point a, Clock::time_point b) {
-    return std::chrono::duration<double, std::milli>(b - a).count();
-  };
-  ClosedLoopResult out;
-  sim::VehicleSimulator car(scenario.world, scenario.start, options.vehicle);
-  sim::LidarSimulator lidar(options.lidar);
-  std::vector<Eigen::Vector3f> points;
-  points.reserve(70000);
-
-  const auto& params = pipeline.params();
-  const double control_dt = 1.0 / params.control_rate_hz;
-  const double scan_dt = 1.0 / params.mapping_rate_hz;
-  const double sim_dt = control_dt / options.substeps;
-  const auto& vp = options.vehicle;
-
-  PlanarFusion& fusion = pipeline.fusion();
-  // With a GPS bias modelled, the position starts from the first fix (true start + bias), as on a
-  // robot: starting from the true position would make the estimate drift by the bias in the first
-  // seconds, against the map it is building. With white GPS noise, from the true start.
-  const Eigen::Vector2d first_fix = vp.gps_bias_stddev_m > 0.0 ? car.measurements().gps.position_m
-                                                               : Eigen::Vector2d(scenario.start.x, scenario.start.y);
-  PlanarModel::State x0;
-  x0 << first_fix.x(), first_fix.y(), scenario.start.yaw, 0.0, 0.0;
-  PlanarModel::Covariance p0 = PlanarModel::Covariance::Zero();
-  p0.diagonal() << 0.3 * 0.3, 0.3 * 0.3, 0.02 * 0.02, 0.01, 0.01;
-  fusion.reset(0.0, x0, p0);
-  pipeline.set_goal(scenario.goal_m);
-  constexpr bool kThreaded = IsThreadedPipeline<PipelineT>::value;
-  if constexpr (kThreaded) pipeline.set_snapshot_policy(SnapshotPolicy::kOnWait);
-  int steps_to_wait = -1;            // threaded: control periods until step() must see the last scan's map
-  std::uint64_t timed_snapshot = 0;  // threaded: last snapshot whose map time was recorded
-
-  const auto feed = [&](const sim::VehicleMeasurements& m) {
-    const double sv =
-        options.odometry_speed_stddev_mps + options.odometry_speed_stddev_fraction * std::abs(m.odometry.speed_mps);
-    Eigen::Matrix2d odo = Eigen::Matrix2d::Zero();
-    odo(0, 0) = sv * sv;
-    odo(1, 1) = options.odometry_yaw_rate_stddev_radps * options.odometry_yaw_rate_stddev_radps;
-    fusion.add_odometry(m.odometry.time_s, m.odometry.speed_mps, m.odometry.yaw_rate_radps, odo);
-    fusion.add_yaw_rate(m.imu.time_s, m.imu.yaw_rate_radps,
-                        vp.imu_yaw_rate_stddev_radps * vp.imu_yaw_rate_stddev_radps + 1e-6);
-    fusion.add_attitude(m.imu.time_s, m.imu.roll_rad, m.imu.pitch_rad);
-    fusion.add_heading(m.heading.time_s, m.heading.yaw_rad, vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
-    if (m.has_gps) {
-      const double g = vp.gps_error_variance_m2() + 1e-6;
-      fusion.add_gps(m.gps.time_s, m.gps.position_m, Eigen::Matrix2d::Identity() * g);
-    }
-  };
-
-  double t = 0.0;
-  double next_scan = 0.0;
-  PipelineCommand cmd;
-  while (t < options.time_limit_s) {
-    double cycle = 0.0;
-    // Scan due: the true world from the true sensor pose, placed by the pipeline with the estimate.
-    if (t + 1e-9 >= next_scan) {
-      next_scan += scan_dt;
-      lidar.scan(scenario.world, car.world_from_sensor(options.mount), points);
-      const auto a = Clock::now();
-      const bool mapped = pipeline.add_scan(t, points, car.state().z_m);
-      const auto b = Clock::now();
-      if (mapped) {
-        if constexpr (kThreaded) {
-          steps_to_wait = options.threaded_map_latency_steps;
-        } else {
-          out.map_ms.push_back(pipeline.telemetry().times.map_ms);
-        }
-        cycle += ms(a, b);
-      }
-    }
-    if constexpr (kThreaded) {
-      // Not counted in the cycle: the wait stands for the time the mapping thread has on a robot.
-      if (steps_to_wait == 0) {
-        pipeline.wait_for_mapping();
-        const auto& snapshot = pipeline.snapshot();
-        if (snapshot.mapped && snapshot.sequence != timed_snapshot)
-          out.map_ms.push_back(pipeline.telemetry().times.map_ms);
-        timed_snapshot = snapshot.sequence;
-      }
-      if (steps_to_wait >= 0) --steps_to_wait;
-    }
-    const auto a = Clock::now();
-    cmd = pipeline.step(t);
-    const auto b = Clock::now();
-    cycle += ms(a, b);
-    if (cmd.planned) out.plan_ms.push_back(pipeline.telemetry().times.plan_ms);
-    if (cmd.sampled) out.sample_ms.push_back(pipeline.telemetry().times.sample_ms);
-    if (cmd.status == PipelineStatus::kDriving || cmd.status == PipelineStatus::kSlowed) {
-      out.control_ms.push_back(pipeline.telemetry().times.control_ms);
-    }
-    out.cycle_ms.push_back(cycle);
-    if (cmd.status == PipelineStatus::kStopped) ++out.stopped_cycles;
-    if (cmd.status == PipelineStatus::kSlowed) ++out.slowed_cycles;
-    ++out.cycles;
-    observe(pipeline, car, cmd, t);
+  detail::ClosedLoopRun<PipelineT> run(scenario, pipeline, options);
+  while (run.time_s() < options.time_limit_s) {
+    const double scan_ms = run.scan_if_due();
+    run.wait_for_map_when_due();
+    const PipelineCommand& cmd = run.step(scan_ms);
+    observe(pipeline, run.vehicle(), cmd, run.time_s());
     if (cmd.status == PipelineStatus::kArrived) {
-      out.arrived = true;
+      run.result().arrived = true;
       break;
     }
-    for (int k = 0; k < options.substeps; ++k) feed(car.step(cmd.speed_mps, cmd.yaw_rate_radps, sim_dt));
-    t += control_dt;
-    const Eigen::Vector2d truth(car.state().pose.x, car.state().pose.y);
-    const Pose2d est = fusion.pose();
-    out.driven.push_back(truth);
-    out.estimated.emplace_back(est.x, est.y);
-    out.max_position_error_m = std::max(out.max_position_error_m, (truth - out.estimated.back()).norm());
-    if (options.stop_on_collision && car.collisions() > 0) break;
+    run.drive();
+    if (options.stop_on_collision && run.vehicle().collisions() > 0) break;
   }
-  out.collisions = car.collisions();
-  out.min_clearance_m = car.min_clearance_m();
-  out.time_s = t;
-  out.path_m = car.distance_travelled_m();
-  out.final_goal_distance_m = (Eigen::Vector2d(car.state().pose.x, car.state().pose.y) - scenario.goal_m).norm();
-  return out;
+  return run.finish();
 }
 
 }  // namespace offroad::examples

@@ -20,15 +20,17 @@
 #include <optional>
 #include <vector>
 
+#include "offroad/compose/pipeline.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/pose2.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
 #include "offroad/presets/warthog_vlp32c/hardware.hpp"
 #include "offroad/presets/warthog_vlp32c/simulator.hpp"
-#include "offroad/compose/pipeline.hpp"
 #include "offroad/sim/lidar_simulator.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"
+
+#include "common/fusion_feed.hpp"
 
 namespace offroad::examples {
 
@@ -96,32 +98,9 @@ class ClosedLoopDriver {
     sim::VehicleSimulatorParams vp = options_.vehicle;
     vp.seed = seed;
     if (!car_) {
-      placement_ = PlanarPlacement{};
-      car_.emplace(scenario.world, scenario.start, vp);
-      // From the first GPS fix when a bias is modelled (see closed_loop.hpp).
-      const Eigen::Vector2d first_fix = vp.gps_bias_stddev_m > 0.0
-                                            ? car_->measurements().gps.position_m
-                                            : Eigen::Vector2d(scenario.start.x, scenario.start.y);
-      PlanarModel::State x0;
-      x0 << first_fix.x(), first_fix.y(), scenario.start.yaw, 0.0, 0.0;
-      PlanarModel::Covariance p0 = PlanarModel::Covariance::Zero();
-      p0.diagonal() << 0.3 * 0.3, 0.3 * 0.3, 0.02 * 0.02, 0.01, 0.01;
-      counted([&] { pipeline_.fusion().reset(time_s(), x0, p0); });
+      start_first_leg(scenario, vp);
     } else {
-      const Pose2d here = true_pose();
-      const double here_z = true_z();
-      collisions_before_ += car_->collisions();
-      distance_before_ += car_->distance_travelled_m();
-      // The receiver's bias in the pipeline's frame carries over: a new world under the vehicle
-      // does not make its GPS jump.
-      const Eigen::Vector2d bias = Eigen::Rotation2Dd(placement_.yaw) * car_->gps_bias();
-      car_.emplace(scenario.world, scenario.start, vp);
-      placement_.yaw = wrap_angle(here.yaw - scenario.start.yaw);
-      car_->set_gps_bias(Eigen::Rotation2Dd(-placement_.yaw) * bias);
-      const double c = std::cos(placement_.yaw), s = std::sin(placement_.yaw);
-      placement_.x = here.x - (c * scenario.start.x - s * scenario.start.y);
-      placement_.y = here.y - (s * scenario.start.x + c * scenario.start.y);
-      placement_.z = here_z - car_->state().z_m;
+      place_next_leg(scenario, vp);
     }
     scenario_ = &scenario;
     leg_t0_ = time_s();
@@ -212,25 +191,43 @@ class ClosedLoopDriver {
     call_allocations_ += allocations() - a;
   }
 
+  /// The first leg: the scenario's frame is the pipeline's, and the EKF starts at its start.
+  void start_first_leg(const sim::Scenario& scenario, const sim::VehicleSimulatorParams& vp) {
+    placement_ = PlanarPlacement{};
+    car_.emplace(scenario.world, scenario.start, vp);
+    counted([&] { detail::reset_fusion_at_start(pipeline_.fusion(), time_s(), *car_, scenario, vp); });
+  }
+
+  /// A later leg: the scenario placed so that its start is where the vehicle stands.
+  void place_next_leg(const sim::Scenario& scenario, const sim::VehicleSimulatorParams& vp) {
+    const Pose2d here = true_pose();
+    const double here_z = true_z();
+    collisions_before_ += car_->collisions();
+    distance_before_ += car_->distance_travelled_m();
+    // The receiver's bias in the pipeline's frame carries over: a new world under the vehicle
+    // does not make its GPS jump.
+    const Eigen::Vector2d bias = Eigen::Rotation2Dd(placement_.yaw) * car_->gps_bias();
+    car_.emplace(scenario.world, scenario.start, vp);
+    placement_.yaw = wrap_angle(here.yaw - scenario.start.yaw);
+    car_->set_gps_bias(Eigen::Rotation2Dd(-placement_.yaw) * bias);
+    const double c = std::cos(placement_.yaw), s = std::sin(placement_.yaw);
+    placement_.x = here.x - (c * scenario.start.x - s * scenario.start.y);
+    placement_.y = here.y - (s * scenario.start.x + c * scenario.start.y);
+    placement_.z = here_z - car_->state().z_m;
+  }
+
+  /// The current leg's frame and clock: the scenario's placement and the leg's start time.
+  struct LegFrame {
+    const PlanarPlacement& placement;
+    double t0_s;
+    double time(double t_s) const { return t0_s + t_s; }
+    Eigen::Vector2d point(const Eigen::Vector2d& p) const { return placement.point(p); }
+    double yaw(double yaw_rad) const { return wrap_angle(yaw_rad + placement.yaw); }
+  };
+
   /// The readings, moved into the pipeline's frame and clock.
   void feed(const sim::VehicleMeasurements& m) {
-    PlanarFusion& fusion = pipeline_.fusion();
-    const auto& vp = options_.vehicle;
-    const double sv =
-        options_.odometry_speed_stddev_mps + options_.odometry_speed_stddev_fraction * std::abs(m.odometry.speed_mps);
-    Eigen::Matrix2d odo = Eigen::Matrix2d::Zero();
-    odo(0, 0) = sv * sv;
-    odo(1, 1) = options_.odometry_yaw_rate_stddev_radps * options_.odometry_yaw_rate_stddev_radps;
-    fusion.add_odometry(leg_t0_ + m.odometry.time_s, m.odometry.speed_mps, m.odometry.yaw_rate_radps, odo);
-    fusion.add_yaw_rate(leg_t0_ + m.imu.time_s, m.imu.yaw_rate_radps,
-                        vp.imu_yaw_rate_stddev_radps * vp.imu_yaw_rate_stddev_radps + 1e-6);
-    fusion.add_attitude(leg_t0_ + m.imu.time_s, m.imu.roll_rad, m.imu.pitch_rad);
-    fusion.add_heading(leg_t0_ + m.heading.time_s, wrap_angle(m.heading.yaw_rad + placement_.yaw),
-                       vp.heading_stddev_rad * vp.heading_stddev_rad + 1e-8);
-    if (m.has_gps && options_.feed_gps) {
-      const double g = vp.gps_error_variance_m2() + 1e-6;
-      fusion.add_gps(leg_t0_ + m.gps.time_s, placement_.point(m.gps.position_m), Eigen::Matrix2d::Identity() * g);
-    }
+    detail::feed_fusion(pipeline_.fusion(), m, options_, LegFrame{placement_, leg_t0_}, options_.feed_gps);
   }
 
   PipelineT& pipeline_;

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/io/kitti_reader.hpp"
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
 #include "offroad_tool_test.hpp"
 
