@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 
 namespace {
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/control/diff_drive_tracker.hpp"
 #include "offroad/control/ilqr.hpp"
 #include "offroad/core/error.hpp"
@@ -29,12 +30,11 @@
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/grid/scan_layers.hpp"
 #include "offroad/grid/wrapping_grid_map.hpp"
-#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/planning/arc_segment_sampler.hpp"
 #include "offroad/planning/astar_grid.hpp"
 #include "offroad/planning/pure_pursuit.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/sim/scenario.hpp"
 #include "offroad/sim/terrain_world.hpp"
 #include "offroad/sim/vehicle_simulator.hpp"

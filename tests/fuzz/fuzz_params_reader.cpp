@@ -14,9 +14,9 @@
 
 #include "fuzz_check.hpp"
 #include "offroad/core/error.hpp"
-#include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
 
 namespace {
 

@@ -32,8 +32,8 @@
 
 #include "fuzz_check.hpp"
 #include "fuzz_input.hpp"
-#include "offroad/core/error.hpp"
 #include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/core/error.hpp"
 
 namespace {
 

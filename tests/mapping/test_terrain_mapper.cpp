@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/io/kitti_reader.hpp"
-#include "offroad/compose/terrain_mapper.hpp"
 #include "offroad_test_data.hpp"
 
 namespace offroad {

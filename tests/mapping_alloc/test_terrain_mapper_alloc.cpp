@@ -12,8 +12,8 @@
 #include <new>
 #include <vector>
 
-#include "offroad/io/kitti_reader.hpp"
 #include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/io/kitti_reader.hpp"
 #include "offroad_test_data.hpp"
 
 #include "offroad_alloc_counter.hpp"

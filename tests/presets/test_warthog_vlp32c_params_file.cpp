@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "offroad/core/error.hpp"
-#include "offroad/presets/warthog_vlp32c/params_file.hpp"
-#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/io/params_binding.hpp"
 #include "offroad/io/params_reader.hpp"
+#include "offroad/presets/warthog_vlp32c/params_file.hpp"
+#include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 
 namespace {
 

@@ -14,13 +14,13 @@
 #include <vector>
 
 #include "offroad/core/assert.hpp"
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/core/grid_view.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/costmap/inflation.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 

@@ -7,9 +7,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
-#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 

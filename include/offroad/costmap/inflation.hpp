@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "offroad/core/assert.hpp"
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/filters/cell_rect.hpp"
-#include "offroad/core/bit_select.hpp"
 #include "offroad/filters/distance_transform.hpp"
 
 namespace offroad {

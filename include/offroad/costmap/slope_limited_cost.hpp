@@ -10,10 +10,10 @@
 
 #include <cmath>
 
+#include "offroad/core/bit_select.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
 #include "offroad/costmap/default_cost.hpp"
-#include "offroad/core/bit_select.hpp"
 
 namespace offroad {
 
