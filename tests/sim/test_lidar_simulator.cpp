@@ -259,28 +259,14 @@ TEST(LidarSimulator, UnsetSensorFieldsAreRejectedByName) {
   EXPECT_EQ(vlp32c.max_range_m, kVlp32c.max_range_m);
   EXPECT_EQ(vlp32c.range_noise_stddev_m, 0.5 * kVlp32c.range_accuracy_m);
   EXPECT_EQ(vlp32c.range_resolution_m, kVlp32c.distance_resolution_m);
-  const auto named = [](const LidarSimulatorParams& p) {
-    try {
-      p.validate();
-    } catch (const offroad::InvalidParameter& e) {
-      EXPECT_NE(std::string(e.what()).find("unset"), std::string::npos) << e.what();
-      return e.parameter();
-    }
-    return std::string("(accepted)");
-  };
-  EXPECT_EQ(named(LidarSimulatorParams{}), "elevation_rad");
-  const std::pair<double LidarSimulatorParams::*, const char*> fields[] = {
-      {&LidarSimulatorParams::azimuth_step_deg, "azimuth_step_deg"},
-      {&LidarSimulatorParams::rotation_rate_hz, "rotation_rate_hz"},
-      {&LidarSimulatorParams::min_range_m, "min_range_m"},
-      {&LidarSimulatorParams::max_range_m, "max_range_m"},
-      {&LidarSimulatorParams::range_noise_stddev_m, "range_noise_stddev_m"},
-      {&LidarSimulatorParams::range_resolution_m, "range_resolution_m"}};
-  for (const auto& [field, name] : fields) {
-    LidarSimulatorParams p = vlp32c;
-    p.*field = offroad::sim::kUnset;
-    EXPECT_EQ(named(p), name);
-  }
+  EXPECT_EQ(offroad::sim::test::rejected_unset_field(LidarSimulatorParams{}), "elevation_rad");
+  offroad::sim::test::expect_each_unset_field_named(
+      vlp32c, {{&LidarSimulatorParams::azimuth_step_deg, "azimuth_step_deg"},
+               {&LidarSimulatorParams::rotation_rate_hz, "rotation_rate_hz"},
+               {&LidarSimulatorParams::min_range_m, "min_range_m"},
+               {&LidarSimulatorParams::max_range_m, "max_range_m"},
+               {&LidarSimulatorParams::range_noise_stddev_m, "range_noise_stddev_m"},
+               {&LidarSimulatorParams::range_resolution_m, "range_resolution_m"}});
 }
 
 }  // namespace

@@ -260,27 +260,13 @@ TEST(VehicleSimulator, UnsetVehicleFieldsAreRejectedByName) {
   EXPECT_EQ(warthog.footprint_radius_m, kWarthog.footprint_radius_m);
   EXPECT_EQ(warthog.max_speed_mps, kWarthog.max_speed_mps);
   EXPECT_EQ(warthog.max_yaw_rate_radps, kWarthog.max_yaw_rate_radps);
-  const auto named = [](const VehicleSimulatorParams& p) {
-    try {
-      p.validate();
-    } catch (const offroad::InvalidParameter& e) {
-      EXPECT_NE(std::string(e.what()).find("unset"), std::string::npos) << e.what();
-      return e.parameter();
-    }
-    return std::string("(accepted)");
-  };
-  EXPECT_EQ(named(VehicleSimulatorParams{}), "track_width_m");
-  const std::pair<double VehicleSimulatorParams::*, const char*> fields[] = {
-      {&VehicleSimulatorParams::track_width_m, "track_width_m"},
-      {&VehicleSimulatorParams::wheelbase_m, "wheelbase_m"},
-      {&VehicleSimulatorParams::footprint_radius_m, "footprint_radius_m"},
-      {&VehicleSimulatorParams::max_speed_mps, "max_speed_mps"},
-      {&VehicleSimulatorParams::max_yaw_rate_radps, "max_yaw_rate_radps"}};
-  for (const auto& [field, name] : fields) {
-    VehicleSimulatorParams p = warthog;
-    p.*field = offroad::sim::kUnset;
-    EXPECT_EQ(named(p), name);
-  }
+  EXPECT_EQ(offroad::sim::test::rejected_unset_field(VehicleSimulatorParams{}), "track_width_m");
+  offroad::sim::test::expect_each_unset_field_named(
+      warthog, {{&VehicleSimulatorParams::track_width_m, "track_width_m"},
+                {&VehicleSimulatorParams::wheelbase_m, "wheelbase_m"},
+                {&VehicleSimulatorParams::footprint_radius_m, "footprint_radius_m"},
+                {&VehicleSimulatorParams::max_speed_mps, "max_speed_mps"},
+                {&VehicleSimulatorParams::max_yaw_rate_radps, "max_yaw_rate_radps"}});
 }
 
 }  // namespace

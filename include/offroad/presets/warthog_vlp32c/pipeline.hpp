@@ -122,18 +122,21 @@ inline WarthogVlp32cPipelineParams warthog_vlp32c_pipeline_params(double speed_m
   return p;
 }
 
+namespace detail {
+/// The preset's params after validate(): the pipelines' constructors validate the whole preset
+/// before the base class sees any part of it.
+inline const WarthogVlp32cPipelineParams& validated(const WarthogVlp32cPipelineParams& p) {
+  p.validate();
+  return p;
+}
+}  // namespace detail
+
 /// The paper's Warthog + VLP-32C loop (see Pipeline for the calls).
 class WarthogVlp32cPipeline : public Pipeline<WarthogTerrainMapper> {
  public:
   explicit WarthogVlp32cPipeline(const WarthogVlp32cPipelineParams& params = warthog_vlp32c_pipeline_params())
-      : Pipeline<WarthogTerrainMapper>(checked(params).pipeline, std::in_place, params.mapper,
+      : Pipeline<WarthogTerrainMapper>(detail::validated(params).pipeline, std::in_place, params.mapper,
                                        SlopeLimitedCost(params.cost_params())) {}
-
- private:
-  static const WarthogVlp32cPipelineParams& checked(const WarthogVlp32cPipelineParams& p) {
-    p.validate();
-    return p;
-  }
 };
 
 }  // namespace offroad

@@ -15,14 +15,8 @@ namespace offroad {
 class WarthogVlp32cThreadedPipeline : public ThreadedPipeline<WarthogTerrainMapper> {
  public:
   explicit WarthogVlp32cThreadedPipeline(const WarthogVlp32cPipelineParams& params = warthog_vlp32c_pipeline_params())
-      : ThreadedPipeline<WarthogTerrainMapper>(checked(params).pipeline, std::in_place, params.mapper,
+      : ThreadedPipeline<WarthogTerrainMapper>(detail::validated(params).pipeline, std::in_place, params.mapper,
                                                SlopeLimitedCost(params.cost_params())) {}
-
- private:
-  static const WarthogVlp32cPipelineParams& checked(const WarthogVlp32cPipelineParams& p) {
-    p.validate();
-    return p;
-  }
 };
 
 }  // namespace offroad
