@@ -13,7 +13,8 @@ add_executable(offroad_benchmarks
   bench_sim.cpp
   bench_ilqr.cpp
   bench_pipeline.cpp
-  bench_pipeline_threaded.cpp)
+  bench_pipeline_threaded.cpp
+  bench_replay.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
 

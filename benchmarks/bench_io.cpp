@@ -3,9 +3,11 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "offroad/io/kitti_reader.hpp"
 #include "offroad/io/npy_writer.hpp"
@@ -62,6 +64,40 @@ void BM_ParsePcdBinary(benchmark::State& state) { parse_pcd_loop(state, true); }
 void BM_ParsePcdAscii(benchmark::State& state) { parse_pcd_loop(state, false); }
 BENCHMARK(BM_ParsePcdBinary)->Name("IoParse/pcd_binary_60k")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ParsePcdAscii)->Name("IoParse/pcd_ascii_60k")->Unit(benchmark::kMicrosecond);
+
+/// The shared data folder: $OFFROAD_DATA_DIR when set, else the CMake default; empty when unknown.
+std::filesystem::path bench_data_dir() {
+  if (const char* env = std::getenv("OFFROAD_DATA_DIR"); env != nullptr && *env != '\0') return env;
+  return OFFROAD_DATA_DIR_DEFAULT;
+}
+
+/// The 16 binary PCD scans of KITTI 00 (124k points of 8 float32 fields each, about 4 MB a file),
+/// held in memory and parsed round-robin, so the number is the parser's, not the disk's.
+void BM_ParsePcdKitti00(benchmark::State& state) {
+  const std::filesystem::path dir = bench_data_dir() / "sequences" / "kitti00_000000-000015" / "velodyne";
+  std::vector<std::vector<unsigned char>> files;
+  for (int i = 0; i < 16; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d.pcd", i);
+    const std::filesystem::path path = dir / name;
+    if (bench_data_dir().empty() || !std::filesystem::exists(path)) {
+      state.SkipWithError("shared data sequences/kitti00_000000-000015/velodyne/*.pcd not found");
+      return;
+    }
+    files.push_back(offroad::detail::read_file_bytes(path.string()));
+  }
+  std::size_t next = 0;
+  long bytes = 0;
+  for (auto _ : state) {
+    const auto& file = files[next];
+    auto read = offroad::parse_pcd(file.data(), file.size());
+    benchmark::DoNotOptimize(read.cloud.data());
+    bytes += static_cast<long>(file.size());
+    next = (next + 1) % files.size();
+  }
+  state.SetBytesProcessed(bytes);
+}
+BENCHMARK(BM_ParsePcdKitti00)->Name("IoParse/pcd_kitti00")->Unit(benchmark::kMicrosecond);
 
 void BM_WriteNpy(benchmark::State& state) {
   const offroad::GridArray<float> layer = offroad::GridArray<float>::Random(512, 512);

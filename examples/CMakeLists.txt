@@ -2,21 +2,27 @@
 add_executable(offroad_hello hello.cpp)
 target_link_libraries(offroad_hello PRIVATE offroad::offroad offroad_warnings)
 
-# PNG output shared by the tools (libpng is a dependency of the tools only, never of the library).
-find_package(PNG)
-if(NOT PNG_FOUND)
-  message(FATAL_ERROR "offroad's tools need libpng (Debian: apt install libpng-dev); "
+# Figures shared by the tools, drawn and written as PNG with Cairo (a dependency of the tools only,
+# never of the library; figure.hpp keeps cairo.h to itself).
+find_package(PkgConfig)
+if(NOT PkgConfig_FOUND)
+  message(FATAL_ERROR "offroad's tools find Cairo with pkg-config (Debian: apt install pkg-config libcairo2-dev); "
                       "configure with -DOFFROAD_BUILD_EXAMPLES=OFF to build without them")
 endif()
-add_library(offroad_examples_common STATIC common/png_writer.cpp)
+pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+if(NOT CAIRO_FOUND)
+  message(FATAL_ERROR "offroad's tools need Cairo (Debian: apt install libcairo2-dev fonts-dejavu-core); "
+                      "configure with -DOFFROAD_BUILD_EXAMPLES=OFF to build without them")
+endif()
+add_library(offroad_examples_common STATIC common/figure.cpp)
 target_include_directories(offroad_examples_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(offroad_examples_common PUBLIC offroad::offroad PNG::PNG PRIVATE offroad_warnings)
+target_link_libraries(offroad_examples_common PUBLIC offroad::offroad PRIVATE PkgConfig::CAIRO offroad_warnings)
 
 if(OFFROAD_BUILD_TESTS)
   # offroad_add_test() comes from tests/CMakeLists.txt, which the top level reads first;
   # gtest_discover_tests() needs GoogleTest's module variables in this directory too.
   include(GoogleTest)
-  offroad_add_test(examples_common common/test_png_writer.cpp)
+  offroad_add_test(examples_common common/test_figure.cpp)
   target_link_libraries(offroad_test_examples_common PRIVATE offroad_examples_common)
 endif()
 
@@ -60,4 +66,17 @@ if(OFFROAD_BUILD_TESTS AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|Mi
   add_test(NAME tools.soak_twice_1min
            COMMAND "${CMAKE_COMMAND}" "-DSOAK=$<TARGET_FILE:offroad_soak>" -DMINUTES=1
                    -P "${CMAKE_CURRENT_SOURCE_DIR}/tests/soak_twice.cmake")
+endif()
+
+# offroad_replay: a recorded lidar drive (scans + poses) through the Warthog preset, open loop,
+# scored against what really happened (docs/real_data.md). Only replay_run.cpp includes the
+# pipeline; the other parts stay light to compile.
+add_executable(offroad_replay replay/replay_main.cpp replay/replay_input.cpp replay/replay_run.cpp
+                              replay/replay_figures.cpp)
+target_link_libraries(offroad_replay PRIVATE offroad_examples_common offroad_warnings)
+
+if(OFFROAD_BUILD_TESTS)
+  target_sources(offroad_test_tools PRIVATE tests/test_replay.cpp)
+  target_compile_definitions(offroad_test_tools PRIVATE "OFFROAD_REPLAY_EXE=\"$<TARGET_FILE:offroad_replay>\"")
+  add_dependencies(offroad_test_tools offroad_replay)
 endif()

@@ -32,7 +32,7 @@
 #include <vector>
 
 #include "common/closed_loop.hpp"
-#include "common/png_writer.hpp"
+#include "common/figure.hpp"
 #include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/presets/warthog_vlp32c/simulator.hpp"
@@ -41,9 +41,8 @@
 
 namespace {
 
-using offroad::examples::Image;
+using offroad::examples::LegendMark;
 using offroad::examples::Rgb;
-using offroad::examples::WorldCanvas;
 
 struct Args {
   std::string scenario = "cones";
@@ -178,60 +177,67 @@ void paint_cost(Figure& f, const Mapper& mapper, const offroad::Pose2d& world_fr
   }
 }
 
-Rgb cost_colour(float c) {
-  if (std::isnan(c)) return {200, 200, 200};       // never seen
-  if (offroad::is_lethal(c)) return {90, 20, 20};  // lethal (obstacle + footprint)
-  const float t = std::clamp(c / 8.0f, 0.0f, 1.0f);
-  const auto v = static_cast<std::uint8_t>(250.0f - 150.0f * t);
+// The figure's colours. Costs are shades of grey (light = cheap) up to kCostShadeTop.
+constexpr Rgb kNeverSeen{200, 200, 200};
+constexpr Rgb kLethal{90, 20, 20};  // lethal: obstacle + footprint inflation
+constexpr Rgb kObstacleOutline{0, 0, 0};
+constexpr Rgb kCandidateColour{255, 170, 0};
+constexpr Rgb kChosenColour{0, 170, 0};
+constexpr Rgb kPlanColour{30, 80, 230};
+constexpr Rgb kDrivenColour{220, 0, 0};
+constexpr Rgb kGoalColour{220, 0, 220};
+constexpr float kCostShadeTop = 8.0f;
+
+/// The grey of a cost at t = cost / kCostShadeTop in [0, 1] (clamped).
+Rgb cost_shade(float t) {
+  const auto v = static_cast<std::uint8_t>(250.0f - 150.0f * std::clamp(t, 0.0f, 1.0f));
   return {v, v, static_cast<std::uint8_t>(std::min(255.0f, v + 5.0f))};
 }
 
-void outline(WorldCanvas& canvas, double x, double y, double rx, double ry, Rgb colour) {
-  constexpr int kSides = 28;
-  std::vector<Eigen::Vector2d> ring;
-  for (int i = 0; i <= kSides; ++i) {
-    const double a = 2.0 * offroad::kPi<double> * i / kSides;
-    ring.emplace_back(x + rx * std::cos(a), y + ry * std::sin(a));
-  }
-  canvas.polyline(ring, colour);
+Rgb cost_colour(float c) {
+  if (std::isnan(c)) return kNeverSeen;
+  if (offroad::is_lethal(c)) return kLethal;
+  return cost_shade(c / kCostShadeTop);
 }
 
-void thick_polyline(WorldCanvas& canvas, const std::vector<Eigen::Vector2d>& pts, Rgb colour, double half_m) {
-  for (const Eigen::Vector2d& off : {Eigen::Vector2d(0, 0), Eigen::Vector2d(half_m, 0), Eigen::Vector2d(-half_m, 0),
-                                     Eigen::Vector2d(0, half_m), Eigen::Vector2d(0, -half_m)}) {
-    std::vector<Eigen::Vector2d> moved;
-    moved.reserve(pts.size());
-    for (const auto& p : pts) moved.push_back(p + off);
-    canvas.polyline(moved, colour);
+/// Every colour drawn over the map, named (the trajectories only when there are any).
+std::vector<offroad::examples::LegendEntry> figure_legend(const Figure& f) {
+  std::vector<offroad::examples::LegendEntry> legend = {{"driven path (truth)", kDrivenColour, LegendMark::kLine},
+                                                        {"initial A* plan", kPlanColour, LegendMark::kLine}};
+  if (!f.chosen.empty()) legend.push_back({"chosen trajectory, once a second", kChosenColour, LegendMark::kLine});
+  if (!f.candidates.empty()) {
+    legend.push_back({"candidates at 15/40/65/90 % of the way", kCandidateColour, LegendMark::kLine});
   }
+  legend.insert(legend.end(), {{"true obstacle footprint", kObstacleOutline, LegendMark::kLine},
+                               {"lethal (obstacle + footprint inflation)", kLethal, LegendMark::kSwatch},
+                               {"never seen", kNeverSeen, LegendMark::kSwatch},
+                               {"start", kPlanColour, LegendMark::kDot},
+                               {"goal", kGoalColour, LegendMark::kDot}});
+  return legend;
 }
 
 void write_figure(const Figure& f, const offroad::sim::Scenario& s, const std::vector<Eigen::Vector2d>& initial_plan,
-                  const std::vector<Eigen::Vector2d>& driven, const std::string& path) {
-  const int scale = 2;
-  Image img(f.geometry.width * scale, f.geometry.height * scale);
-  for (int iy = 0; iy < f.geometry.height; ++iy) {
-    for (int ix = 0; ix < f.geometry.width; ++ix) {
-      const Rgb c = cost_colour(f.cost(iy, ix));
-      for (int dy = 0; dy < scale; ++dy) {
-        for (int dx = 0; dx < scale; ++dx) img.set(ix * scale + dx, (f.geometry.height - 1 - iy) * scale + dy, c);
-      }
-    }
-  }
-  WorldCanvas canvas(img, f.geometry, scale);
+                  const std::vector<Eigen::Vector2d>& driven, const std::vector<std::string>& caption,
+                  const std::string& path) {
+  offroad::examples::Figure figure(f.geometry, 2);
+  figure.cells(f.cost, cost_colour);
   for (const auto& o : s.world.obstacles()) {  // the true obstacles' outlines
     if (!o.collides) continue;
     const double rx = o.shape == offroad::sim::ObstacleShape::kFrustum ? o.radius_bottom_m : o.semi_axes_m.x();
     const double ry = o.shape == offroad::sim::ObstacleShape::kFrustum ? o.radius_bottom_m : o.semi_axes_m.y();
-    outline(canvas, o.position_m.x(), o.position_m.y(), rx, ry, {0, 0, 0});
+    figure.ellipse(o.position_m.x(), o.position_m.y(), rx, ry, kObstacleOutline, false, 1.0);
   }
-  for (const auto& c : f.candidates) canvas.polyline(c, {255, 170, 0});  // candidates at a few moments
-  for (const auto& c : f.chosen) canvas.polyline(c, {0, 170, 0});        // chosen trajectories
-  thick_polyline(canvas, initial_plan, {30, 80, 230}, 0.05);             // initial A* plan
-  thick_polyline(canvas, driven, {220, 0, 0}, 0.08);                     // driven path (truth)
-  canvas.filled_circle(s.start.x, s.start.y, 0.5, {30, 80, 230});
-  canvas.filled_circle(s.goal_m.x(), s.goal_m.y(), 0.7, {220, 0, 220});
-  offroad::examples::write_png(path, img);
+  for (const auto& c : f.candidates) figure.polyline(c, kCandidateColour, 1.0);
+  for (const auto& c : f.chosen) figure.polyline(c, kChosenColour, 1.0);
+  figure.polyline(initial_plan, kPlanColour, 2.0);
+  figure.polyline(driven, kDrivenColour, 3.0);
+  figure.circle(s.start.x, s.start.y, 0.5, kPlanColour, true);
+  figure.circle(s.goal_m.x(), s.goal_m.y(), 0.7, kGoalColour, true);
+  for (const std::string& line : caption) figure.title(line);
+  figure.legend(figure_legend(f));
+  figure.colour_bar(cost_shade, 0.0f, kCostShadeTop, "cost (light = cheap; 8 and more: darkest)");
+  figure.scale_bar();
+  figure.write_png(path);
 }
 
 // ---- one drive -----------------------------------------------------------------------------------
@@ -349,8 +355,8 @@ void record_for_figure(Figure& fig, PipelineT& p, const offroad::sim::Scenario& 
 
 /// The map around the final position, then DIR/<scenario>.png; returns its path.
 template <typename PipelineT>
-std::string finish_figure(Figure& fig, PipelineT& pipeline, const Args& args, const offroad::sim::Scenario& scenario,
-                          const offroad::examples::ClosedLoopResult& r) {
+std::string finish_figure(Figure& fig, PipelineT& pipeline, const Args& args, const std::string& controller,
+                          const offroad::sim::Scenario& scenario, const offroad::examples::ClosedLoopResult& r) {
   if constexpr (kThreaded<PipelineT>) pipeline.wait_for_mapping();
   paint_cost(fig, pipeline.mapper(), pipeline.telemetry().world_from_local,
              r.driven.empty() ? Eigen::Vector2d(scenario.start.x, scenario.start.y) : r.driven.back(), kPaintRadiusM);
@@ -361,7 +367,12 @@ std::string finish_figure(Figure& fig, PipelineT& pipeline, const Args& args, co
   for (const Eigen::Vector2d& q : pipeline.telemetry().first_path) {
     first_path.push_back(offroad::transform_point(fig.first_path_world_from_local.value_or(offroad::Pose2d{}), q));
   }
-  write_figure(fig, scenario, first_path, r.driven, png);
+  char run[128], outcome[128];
+  std::snprintf(run, sizeof run, "seed %llu, %s, %.1f m/s%s", static_cast<unsigned long long>(args.seed),
+                controller.c_str(), args.speed_mps, args.threaded ? ", threaded" : "");
+  std::snprintf(outcome, sizeof outcome, "%s after %.1f s, %d collision%s", r.arrived ? "arrived" : "did not arrive",
+                r.time_s, r.collisions, r.collisions == 1 ? "" : "s");
+  write_figure(fig, scenario, first_path, r.driven, {"offroad_demo: " + args.scenario, run, outcome}, png);
   return png;
 }
 
@@ -419,7 +430,7 @@ int drive(const Args& args, const std::string& controller, const offroad::sim::S
   };
   const offroad::examples::ClosedLoopResult r =
       offroad::examples::run_closed_loop(scenario, pipeline, options, observe);
-  const std::string png = finish_figure(fig, pipeline, args, scenario, r);
+  const std::string png = finish_figure(fig, pipeline, args, controller, scenario, r);
   print_counters(pipeline, png, r);
   print_summary(args, controller, r);
   return r.arrived && r.collisions == 0 ? 0 : 1;

@@ -1,18 +1,20 @@
-// offroad_scan2map: one lidar scan in, the map layers out (.npy + PNG previews).
+// offroad_scan2map: one lidar scan in, the map layers out (.npy + PNG figures).
 //
 //   offroad_scan2map (--kitti FILE | --pcd FILE) [--pose x,y,z,roll,pitch,yaw] [--size 512]
 //                    [--resolution 0.2] [--roi-radius 25] [--obstacle-threshold 0.5]
 //                    [--robot-radius 0.6] --out DIR
 //
 // The sensor sits at the pose (R = Rz(yaw) Ry(pitch) Rx(roll)); the map is centred on its x, y.
-// Layers written (each as LAYER.npy, float32 row-major (iy, ix), and a LAYER.png preview, +y up):
+// Layers written (each as LAYER.npy, float32 row-major (iy, ix), and a LAYER.png figure, +y up):
 //   max_height, min_height, certainty, obstacle   the scan's own layers (Algorithm 1)
 //   height_filled, certainty_filled               the scan through offroad::TerrainMapper (n = 1):
 //                                                 normalized-convolution hole filling
 //   gradient                                      slope magnitude |grad H| of height_filled, m/m
 //   cost                                          default cost + inflation by --robot-radius;
 //                                                 lethal cells are +inf
-// In the previews unknown cells are grey, obstacle cells magenta, lethal cells red (cost.png).
+// In the figures unknown cells are grey, obstacle cells magenta, lethal cells red (cost.png); a
+// panel beside the map names the layer and the input and holds the legend, a colour bar with the
+// layer's units and a scale bar.
 // Every file is produced in a staging folder inside DIR and moved into place only when all of
 // them are written, so a failure leaves no partial output. The last line printed is
 //   points_in=<N> points_used=<N> points_rejected=<N> cells_observed=<N> obstacles=<N> ms=<t>
@@ -30,7 +32,7 @@
 #include <system_error>
 #include <vector>
 
-#include "common/png_writer.hpp"
+#include "common/figure.hpp"
 #include "offroad/compose/terrain_mapper.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/grid/scan_layers.hpp"
@@ -126,23 +128,50 @@ Options parse_options(int argc, char** argv) {
   return o;
 }
 
-/// A mask painted over a preview (cells > 0.5) in one colour.
+/// A mask painted over a figure (cells > 0.5) in one colour, named in the legend.
 struct Overlay {
   const GridArray<float>* mask = nullptr;
   offroad::examples::Rgb colour;
+  std::string label;
 };
 
-/// One output layer: its file stem, its values and how its preview is drawn.
+/// One output layer: its file stem, its values and how its figure is drawn.
 struct Layer {
   std::string name;
+  std::string description;  ///< the figure's second title line
+  std::string units;        ///< the colour bar's label: the quantity and its units
   GridArray<float> values;
+  offroad::GridGeometry geometry;  ///< where `values` lie in the map frame
   offroad::examples::RenderOptions render;
-  /// When not empty, the preview shows this instead of `values` (e.g. a log-scaled cost).
+  /// When not empty, the figure shows this instead of `values` (e.g. a log-scaled cost).
   GridArray<float> display;
   std::vector<Overlay> overlays;  ///< painted in order over the colour map
 };
 
-void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir) {
+/// LAYER.png: the colour-mapped layer and its overlays, with title, legend (every colour over
+/// the map), colour bar and scale bar. `caption` names the input.
+void write_figure(const Layer& layer, const std::string& caption, const std::string& path) {
+  const GridArray<float>& shown = layer.display.size() > 0 ? layer.display : layer.values;
+  offroad::examples::Figure figure(layer.geometry, layer.values.cols() <= 256 ? 2 : 1);
+  figure.grid(shown, layer.render);
+  std::vector<offroad::examples::LegendEntry> legend;
+  if (shown.isNaN().any()) legend.push_back({"unknown (no points)", offroad::examples::kUnknownGrey});
+  for (const Overlay& overlay : layer.overlays) {
+    figure.mask(*overlay.mask, overlay.colour);
+    legend.push_back({overlay.label, overlay.colour});
+  }
+  figure.title(layer.name);
+  figure.title(layer.description);
+  figure.title(caption);
+  figure.legend(legend);
+  const auto [lo, hi] = offroad::examples::finite_range(shown);
+  figure.colour_bar(layer.render.colormap, layer.render.min_value.value_or(lo), layer.render.max_value.value_or(hi),
+                    layer.units);
+  figure.scale_bar();
+  figure.write_png(path);
+}
+
+void write_outputs(const std::vector<Layer>& layers, const std::string& caption, const std::string& out_dir) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) fail(out_dir + ": cannot create the output folder: " + ec.message());
@@ -153,14 +182,7 @@ void write_outputs(const std::vector<Layer>& layers, const std::string& out_dir)
   try {
     for (const Layer& layer : layers) {
       offroad::write_npy((staging / (layer.name + ".npy")).string(), layer.values);
-      offroad::examples::RenderOptions render = layer.render;
-      render.scale = layer.values.cols() <= 256 ? 2 : 1;
-      offroad::examples::Image image =
-          offroad::examples::render_grid(layer.display.size() > 0 ? layer.display : layer.values, render);
-      for (const Overlay& overlay : layer.overlays) {
-        offroad::examples::overlay_mask(image, *overlay.mask, overlay.colour, render.scale);
-      }
-      offroad::examples::write_png((staging / (layer.name + ".png")).string(), image);
+      write_figure(layer, caption, (staging / (layer.name + ".png")).string());
     }
     for (const Layer& layer : layers) {
       for (const char* ext : {".npy", ".png"}) {
@@ -213,13 +235,19 @@ Eigen::Isometry3f sensor_to_world_from(const std::array<double, 6>& p) {
 }
 
 /// The four per-scan layers of the paper's Algorithm 1. Heights share one colour range so the two
-/// previews compare directly; certainty and obstacle are grey from 0 to 1.
+/// figures compare directly; certainty and obstacle are grey from 0 to 1.
 void add_scan_layers(const offroad::ScanLayers& layers, std::vector<Layer>& out) {
   const char* names[] = {"max_height", "min_height", "certainty", "obstacle"};
+  const char* descriptions[] = {"the scan's highest point per cell", "the scan's lowest point per cell",
+                                "the scan's certainty per cell", "the scan's obstacle cells (height step)"};
+  const char* units[] = {"max height (m)", "min height (m)", "certainty (0 to 1)", "obstacle (1 = obstacle cell)"};
   const offroad::ScanLayer which[] = {offroad::ScanLayer::kMaxHeight, offroad::ScanLayer::kMinHeight,
                                       offroad::ScanLayer::kCertainty, offroad::ScanLayer::kObstacle};
   for (std::size_t k = 0; k < 4; ++k) {
     out[k].name = names[k];
+    out[k].description = descriptions[k];
+    out[k].units = units[k];
+    out[k].geometry = layers.roi_geometry();
     layers.extract(which[k], out[k].values);
   }
   const auto range_max = offroad::examples::finite_range(out[0].values);
@@ -244,6 +272,19 @@ void add_composed_layers(const offroad::TerrainMapper<>& mapper, const offroad::
   out[5].name = "certainty_filled";
   out[6].name = "gradient";
   out[7].name = "cost";
+  out[4].description = "height after hole filling (TerrainMapper, n = 1)";
+  out[5].description = "certainty after hole filling";
+  out[6].description = "slope of height_filled";
+  out[7].description = "cost: default cost + inflation by --robot-radius";
+  out[4].units = "height (m)";
+  out[5].units = "certainty (0 to 1)";
+  out[6].units = "slope |grad H| (m/m; steeper saturates)";
+  char cost_units[96];
+  std::snprintf(cost_units, sizeof cost_units, "log(1 + cost); %.3g = obstacle cost %g",
+                static_cast<double>(std::log1p(mapper_params.cost.obstacle_cost)),
+                static_cast<double>(mapper_params.cost.obstacle_cost));
+  out[7].units = cost_units;
+  for (std::size_t k = 4; k < 8; ++k) out[k].geometry = mapper.geometry();
   out[4].values = mapper.height_filled();
   out[5].values = mapper.certainty_filled();
   out[6].values = mapper.slope();
@@ -252,14 +293,25 @@ void add_composed_layers(const offroad::TerrainMapper<>& mapper, const offroad::
   out[5].render = out[2].render;   // grey, 0..1
   out[6].render.min_value = 0.0f;  // 0..1 m/m (45 degrees); steeper saturates
   out[6].render.max_value = 1.0f;
-  // Cost preview: log(1 + cost) from 0 to the obstacle cost, so terrain costs (0..~10) and
+  // Cost figure: log(1 + cost) from 0 to the obstacle cost, so terrain costs (0..~10) and
   // obstacle costs (100) both read; lethal (+inf) cells are painted red over it.
   const float top = std::log1p(mapper_params.cost.obstacle_cost);
   out[7].display = out[7].values.min(mapper_params.cost.obstacle_cost).log1p();
   out[7].render.min_value = 0.0f;
   out[7].render.max_value = top;
-  for (std::size_t k = 4; k < 8; ++k) out[k].overlays.push_back({&obstacle_mask, offroad::examples::kObstacleMagenta});
-  out[7].overlays.push_back({&lethal_mask, offroad::examples::kRed});
+  for (std::size_t k = 4; k < 8; ++k) {
+    out[k].overlays.push_back({&obstacle_mask, offroad::examples::kObstacleMagenta, "obstacle cell"});
+  }
+  out[7].overlays.push_back({&lethal_mask, offroad::examples::kRed, "lethal (obstacle + inflation)"});
+}
+
+/// The figures' third title line: the input file and the grid.
+std::string figure_caption(const Options& options, const offroad::TerrainMapperParams& mapper_params) {
+  const std::string input = fs::path(options.kitti.empty() ? options.pcd : options.kitti).filename().string();
+  char grid[96];
+  const int cells = mapper_params.grid.roi_cells();
+  std::snprintf(grid, sizeof grid, ", %d x %d cells of %g m", cells, cells, mapper_params.grid.resolution_m);
+  return input + grid;
 }
 
 }  // namespace
@@ -293,7 +345,7 @@ int main(int argc, char** argv) {
   const GridArray<float> obstacle_mask = mapper.obstacle_mask().cast<float>();
   const GridArray<float> lethal_mask = (mapper.cost() == offroad::kLethalCost).cast<float>();
   add_composed_layers(mapper, mapper_params, obstacle_mask, lethal_mask, out);
-  write_outputs(out, options.out);
+  write_outputs(out, figure_caption(options, mapper_params), options.out);
 
   long supported = 0;
   for (Eigen::Index i = 0; i < mapper.certainty_filled().size(); ++i) {

@@ -12,7 +12,9 @@ libeigen3-dev /usr/include/eigen3/Eigen/Core
 libgtest-dev /usr/include/gtest/gtest.h
 libbenchmark-dev /usr/include/benchmark/benchmark.h
 libboost-graph-dev /usr/include/boost/graph/astar_search.hpp
-libpng-dev /usr/include/png.h
+pkg-config /usr/bin/pkg-config
+libcairo2-dev /usr/include/cairo/cairo.h
+fonts-dejavu-core /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
 LIST
 }
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <vector>
 
+#include "fake_mapper.hpp"
 #include "offroad/compose/pipeline.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
@@ -22,25 +23,7 @@ using offroad::Pipeline;
 using offroad::PipelineParams;
 using offroad::PipelineStatus;
 
-/// A mapper whose cost map the test writes by hand: 200 x 200 cells of 0.2 m centred on (0, 0).
-struct FakeMapper {
-  GridGeometry geometry = GridGeometry::centred_on(0.0, 0.0, 200, 0.2);
-  GridArray<float> cost = GridArray<float>::Constant(200, 200, 0.1f);
-  int updates = 0;
-  Eigen::Isometry3f last_pose = Eigen::Isometry3f::Identity();
-
-  template <typename Points>
-  void update(const Points& /*points*/, const Eigen::Isometry3f& sensor_to_world) {
-    ++updates;
-    last_pose = sensor_to_world;
-  }
-  offroad::CostView cost_view() const { return offroad::CostView(cost.data(), cost.cols(), geometry); }
-  void clear() { updates = 0; }
-  void set_world(double x, double y, float c) {
-    const Eigen::Vector2i i = geometry.cell_of(x, y);
-    cost(i.y(), i.x()) = c;
-  }
-};
+using offroad::testing::FakeMapper;
 
 using TestPipeline = Pipeline<FakeMapper>;
 const std::vector<Eigen::Vector3f> kNoPoints;

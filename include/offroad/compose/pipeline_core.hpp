@@ -219,7 +219,11 @@ class PipelineCore {
       follower_.stop(cmd, PipelineStatus::kWaitingForMap);
       return false;
     }
-    now_ = frames_.at(fusion_, t_s);
+    return begin_step_at(cmd, frames_.at(fusion_, t_s));
+  }
+  /// begin_step() from a pose the caller knows (OpenLoopPipeline: a recorded one); the goal is set.
+  bool begin_step_at(PipelineCommand& cmd, const detail::PipelinePose& pose) {
+    now_ = pose;
     local_goal_ = now_.to_local(*goal_);
     if (now_.within(*goal_, params_.goal_tolerance_m)) {
       follower_.stop(cmd, PipelineStatus::kArrived);

@@ -4,12 +4,16 @@
 /// (x, y, z, intensity) so the mapping layer can read it through an `Eigen::Map` without copying.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <utility>
 #include <vector>
 
 #include "offroad/core/assert.hpp"
+#include "offroad/core/error.hpp"
 
 namespace offroad {
 
@@ -74,6 +78,10 @@ struct PointCloudReadStats {
   /// Records kept although x, y or z is NaN or infinite: organised clouds mark "no return" so,
   /// and the mapper skips and counts them itself, so a reader neither drops nor fails on them.
   std::size_t non_finite_points = 0;
+  /// The 0-based index of every dropped record, ascending (size() = zero_points_dropped), so that
+  /// per-record data beside the scan (a .label file) can be matched to the kept points: kept point
+  /// i is the i-th record not listed here.
+  std::vector<std::uint32_t> dropped_records;
 };
 
 /// A reader's result: the cloud and its statistics.
@@ -84,36 +92,62 @@ struct PointCloudRead {
 
 namespace detail {
 
-/// Shared rule of every point reader: drop and count all-zero points, count non-finite ones.
-/// Writes into a cloud sized for the most points the input can hold, trimmed by finish().
+/// Shared rule of every point reader: drop, count and list all-zero points, count non-finite ones.
+/// Writes into a cloud sized for the most points the input can hold, trimmed by finish(). The
+/// kept points fill that buffer from the front (16 bytes each) and the dropped records' indices
+/// its back (4 bytes each, descending), which cannot meet: 16 kept + 4 dropped <= 16 records
+/// (in bytes, as kept + dropped = records <= max_points). So
+/// the per-point path makes no call and allocates nothing, and its counters stay in registers;
+/// finish() publishes them.
 class PointAppender {
  public:
+  /// Record indices are stored as uint32: at 12 bytes a record at least, 2^32 records would be a
+  /// 48 GB scan, so the limit costs nothing real and keeps the list small.
+  static constexpr std::size_t kMaxRecords = std::size_t{1} << 32;
+
   PointAppender(PointCloudRead& out, std::size_t max_points) : out_(out) {
+    if (max_points > kMaxRecords) throw Error("a scan of more than 2^32 point records is not supported");
     out_.cloud.resize(max_points);
     next_ = out_.cloud.mutable_data();
-    end_ = next_ + 4 * max_points;
+    dropped_ = next_ + 4 * max_points;
   }
   void add(float x, float y, float z, float intensity) {
-    ++out_.stats.records;
+    const auto record = static_cast<std::uint32_t>(records_++);  // records_ < kMaxRecords
     if (x == 0.0f && y == 0.0f && z == 0.0f) {
-      ++out_.stats.zero_points_dropped;
+      OFFROAD_ASSERT(next_ < dropped_, "PointAppender sized too small");
+      --dropped_;
+      std::memcpy(dropped_, &record, sizeof record);
       return;
     }
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) ++out_.stats.non_finite_points;
-    OFFROAD_ASSERT(next_ != end_, "PointAppender sized too small");
+    const bool finite = std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
+    non_finite_ += finite ? 0 : 1;
+    OFFROAD_ASSERT(next_ + 4 <= dropped_, "PointAppender sized too small");
     next_[0] = x;
     next_[1] = y;
     next_[2] = z;
     next_[3] = intensity;
     next_ += 4;
   }
-  /// Trims the cloud to the points added.
-  void finish() { out_.cloud.resize(out_.stats.records - out_.stats.zero_points_dropped); }
+  /// Publishes the counts and the dropped records (ascending) and trims the cloud to the points added.
+  void finish() {
+    PointCloudReadStats& stats = out_.stats;
+    const float* back = out_.cloud.data() + out_.cloud.buffer().size();
+    const auto dropped = static_cast<std::size_t>(back - dropped_);
+    stats.records = records_;
+    stats.zero_points_dropped = dropped;
+    stats.non_finite_points = non_finite_;
+    stats.dropped_records.resize(dropped);
+    if (dropped > 0) std::memcpy(stats.dropped_records.data(), dropped_, dropped * sizeof(float));
+    std::reverse(stats.dropped_records.begin(), stats.dropped_records.end());
+    out_.cloud.resize(records_ - dropped);
+  }
 
  private:
   PointCloudRead& out_;
-  float* next_;
-  float* end_;
+  float* next_;     // where the next kept point goes
+  float* dropped_;  // the last dropped record's index; the buffer's end before any
+  std::size_t records_ = 0;
+  std::size_t non_finite_ = 0;
 };
 
 }  // namespace detail

@@ -205,6 +205,20 @@ enum class ArcSamplerStatus : std::uint8_t {
   kInvalidPose,  ///< the pose is not finite
 };
 
+inline const char* to_string(ArcSamplerStatus status) {
+  switch (status) {
+    case ArcSamplerStatus::kOk:
+      return "ok";
+    case ArcSamplerStatus::kAllLethal:
+      return "all_lethal";
+    case ArcSamplerStatus::kNoTarget:
+      return "no_target";
+    case ArcSamplerStatus::kInvalidPose:
+      return "invalid_pose";
+  }
+  return "unknown";
+}
+
 /// What the caller should do with its speed.
 enum class SpeedAdvice : std::uint8_t {
   kProceed,   ///< follow best at the current speed

@@ -48,6 +48,20 @@ inline double load_pcd_value(const unsigned char* p, const PcdField& field) {
   }
 }
 
+/// The float32 x/y/z loop of read_pcd_binary(), with the intensity read by `intensity(p)` from
+/// the record at p: a template so that each intensity type gets its own loop without a per-point
+/// type dispatch.
+template <typename Intensity>
+void append_pcd_float32_points(PointAppender& append, const unsigned char* base, std::size_t n_points,
+                               std::size_t point_step, const PcdField& fx, const PcdField& fy, const PcdField& fz,
+                               Intensity intensity) {
+  const std::size_t ox = fx.offset, oy = fy.offset, oz = fz.offset;  // in registers, not re-read
+  for (std::size_t k = 0; k < n_points; ++k) {
+    const unsigned char* p = base + k * point_step;
+    append.add(load_le_f32(p + ox), load_le_f32(p + oy), load_le_f32(p + oz), intensity(p));
+  }
+}
+
 /// DATA binary: `layout.points` records of `layout.point_step` bytes from `data_offset` on;
 /// bytes after the last record are ignored (PCL pads).
 inline PointCloudRead read_pcd_binary(const void* data, std::size_t size, std::size_t data_offset,
@@ -73,11 +87,20 @@ inline PointCloudRead read_pcd_binary(const void* data, std::size_t size, std::s
   const PcdField fz = layout.field(kPcdZ);
   const PcdField fi = has_intensity ? layout.field(kPcdIntensity) : PcdField{};
   if (fx.size == 4 && fy.size == 4 && fz.size == 4) {
-    // The common float32 layout without the per-value type dispatch.
-    for (std::size_t k = 0; k < n_points; ++k) {
-      const unsigned char* p = base + k * point_step;
-      append.add(load_le_f32(p + fx.offset), load_le_f32(p + fy.offset), load_le_f32(p + fz.offset),
-                 has_intensity ? narrow_to_float(load_pcd_value(p + fi.offset, fi)) : 0.0f);
+    // The common float32 layouts without the per-value type dispatch. A float32 intensity goes
+    // through double as load_pcd_value() does, so every layout gives the same bits.
+    const std::size_t oi = fi.offset;
+    if (!has_intensity) {
+      append_pcd_float32_points(append, base, n_points, point_step, fx, fy, fz,
+                                [](const unsigned char*) { return 0.0f; });
+    } else if (fi.type == 'F' && fi.size == 4) {
+      append_pcd_float32_points(append, base, n_points, point_step, fx, fy, fz, [oi](const unsigned char* p) {
+        return narrow_to_float(static_cast<double>(load_le_f32(p + oi)));
+      });
+    } else {
+      append_pcd_float32_points(append, base, n_points, point_step, fx, fy, fz, [fi](const unsigned char* p) {
+        return narrow_to_float(load_pcd_value(p + fi.offset, fi));
+      });
     }
   } else {
     for (std::size_t k = 0; k < n_points; ++k) {
