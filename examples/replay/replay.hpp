@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 
 #include <cstddef>
+#include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,7 +51,10 @@ struct Options {
   std::string params;                      ///< a preset params file (docs/params.md)
   std::string labels;                      ///< a folder of .label files named as the scans
   std::string label_classes = "rellis3d";  ///< rellis3d | semantic_kitti
-  std::optional<BodyFilterParams> body;    ///< --body; default: see kKittiCarBody
+  /// --obstacle-classes / --ground-classes: replace the built-in list's obstacle / ground ids.
+  std::optional<std::vector<std::uint16_t>> obstacle_classes;
+  std::optional<std::vector<std::uint16_t>> ground_classes;
+  std::optional<BodyFilterParams> body;  ///< --body; default: see kKittiCarBody
   std::string out;
 };
 
@@ -133,6 +138,11 @@ class Overview {
   GridGeometry geometry_;
   GridArray<float> cost_;
 };
+
+/// The .label file of `scan` in `labels_dir`: the scan's name with the extension .label.
+inline std::string label_file_of(const std::string& labels_dir, const std::string& scan) {
+  return (std::filesystem::path(labels_dir) / (std::filesystem::path(scan).stem().string() + ".label")).string();
+}
 
 // replay_main.cpp / replay_input.cpp
 [[noreturn]] void fail(const std::string& message);

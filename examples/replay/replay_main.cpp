@@ -4,6 +4,7 @@
 //   offroad_replay SEQUENCE_DIR [--poses FILE] [--pose-format kitti|matrix|tum] [--calib FILE]
 //                  [--every K] [--first I] [--count M] [--params FILE] [--labels DIR]
 //                  [--label-classes rellis3d|semantic_kitti] [--body x0,y0,z0,x1,y1,z1|none] [--out DIR]
+//                  [--obstacle-classes N,N,...] [--ground-classes N,N,...]  (replace the built-in list's ids)
 //
 // SEQUENCE_DIR: the KITTI odometry layout (velodyne/, poses.txt, calib.txt), a folder of .bin or
 // .pcd scans, or one scan file. Each scan is mapped at its recorded 3D pose (no poses: the
@@ -53,6 +54,9 @@ std::string json_number(double v) {
   return text;
 }
 
+/// "text" when `present`, else null (a stage that did not run).
+std::string quoted_if(bool present, const char* text) { return present ? "\"" + std::string(text) + "\"" : "null"; }
+
 std::string json_labels(const LabelCounts& c) {
   std::ostringstream o;
   o << "{\"cells_obstacle\": " << c.cells_obstacle << ", \"cells_free\": " << c.cells_free
@@ -71,8 +75,9 @@ std::string json_frame(const FrameRecord& f) {
     << ", \"points_body\": " << f.points_body << ", \"points_used\": " << f.points_used
     << ", \"map_ms\": " << json_number(f.map_ms) << ", \"plan_ms\": " << json_number(f.plan_ms)
     << ", \"planned\": " << (f.planned ? "true" : "false") << ", \"status\": \"" << to_string(f.status)
-    << "\", \"astar\": \"" << to_string(f.astar) << "\", \"sampler\": \"" << to_string(f.sampler)
-    << "\", \"height_err_cells\": " << f.height_cells << ", \"height_err_p50\": " << json_number(f.height_err_p50)
+    << "\", \"astar\": " << quoted_if(f.planned, to_string(f.astar))
+    << ", \"sampler\": " << quoted_if(f.planned, to_string(f.sampler)) << ", \"height_err_cells\": " << f.height_cells
+    << ", \"height_err_p50\": " << json_number(f.height_err_p50)
     << ", \"height_err_p90\": " << json_number(f.height_err_p90) << ", \"driven_cells\": " << f.driven.cells
     << ", \"driven_lethal\": " << f.driven.lethal;
   if (f.labels) o << ", \"labels\": " << json_labels(*f.labels);

@@ -167,8 +167,12 @@ class FrameLoop {
     char line[160];
     std::snprintf(line, sizeof line, "frame %zu  %s", r.frame, r.scan.c_str());
     v.caption.emplace_back(line);
-    std::snprintf(line, sizeof line, "plan: %s  A*: %s  sampler: %s", to_string(r.status), to_string(r.astar),
-                  to_string(r.sampler));
+    if (r.planned) {
+      std::snprintf(line, sizeof line, "plan: %s  A*: %s  sampler: %s", to_string(r.status), to_string(r.astar),
+                    to_string(r.sampler));
+    } else {
+      std::snprintf(line, sizeof line, "plan: %s (A* and sampler not run)", to_string(r.status));
+    }
     v.caption.emplace_back(line);
     std::snprintf(line, sizeof line, "driven cells %ld, lethal %ld", r.driven.cells, r.driven.lethal);
     v.caption.emplace_back(line);
