@@ -108,6 +108,7 @@ class Staging {
  public:
   explicit Staging(const std::string& out) : out_(out), dir_(fs::path(out) / ".offroad_replay.partial") {
     std::error_code ec;
+    created_out_ = !fs::exists(out_, ec);
     fs::create_directories(out_, ec);
     if (ec) fail(out + ": cannot create the output folder: " + ec.message());
     fs::remove_all(dir_, ec);
@@ -124,15 +125,18 @@ class Staging {
     }
     fs::remove_all(dir_);
   }
+  /// Removes the staged files (and DIR itself when this run created it), then fails.
   [[noreturn]] void abandon(const std::string& message) {
     std::error_code ec;
     fs::remove_all(dir_, ec);
+    if (created_out_) fs::remove(out_, ec);  // only an empty folder is removed
     fail(message);
   }
 
  private:
   fs::path out_;
   fs::path dir_;
+  bool created_out_ = false;
 };
 
 void print_summary(const RunRecord& run) {

@@ -137,8 +137,8 @@ class FrameLoop {
 
   void score_labels(const PointCloudRead& scan, const Eigen::Isometry3d& world_from_sensor, std::size_t i,
                     FrameRecord& r) {
-    const fs::path label = fs::path(in_.labels_dir) / (fs::path(in_.sequence.scans[i]).stem().string() + ".label");
-    const std::vector<std::uint16_t> classes = read_semantic_labels(label.string(), scan);
+    const std::vector<std::uint16_t> classes =
+        read_semantic_labels(label_file_of(in_.labels_dir, in_.sequence.scans[i]), scan);
     const auto& mapper = pipeline_.mapper();
     const CostView costs = mapper.cost_view();
     r.labels = scorer_->score(scan.cloud.points(), classes, world_from_sensor.cast<float>(), costs,

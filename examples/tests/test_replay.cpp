@@ -1,7 +1,8 @@
 // offroad_replay as a user runs it: synthetic sequences whose answers are known (a flat plane:
 // height error 0, nothing lethal where the vehicle drove; a wall across the trajectory: driven
 // cells lethal), the real KITTI 00 sequence and the labelled RELLIS-3D frame end to end, two runs
-// byte-identical, and the documented failures (exit 2, one line naming the file, DIR untouched).
+// byte-identical, the class lists overridden, and the documented failures (exit 2, one line naming
+// the file or the option, DIR untouched).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,6 +79,35 @@ class ReplayTool : public offroad::test::ToolTest {
   ToolRun replay(const fs::path& seq, const std::string& args, const std::string& out = "out") const {
     return run(seq.string() + " " + args + " --out " + (dir_ / out).string());
   }
+
+  /// dir_/out as an earlier run left it: one file that a failed run must not touch.
+  void keep_previous_output() const {
+    fs::create_directories(dir_ / "out");
+    write("out/keep.txt", "previous run");
+  }
+
+  /// The documented failure: exit 2, nothing on stdout, one stderr line holding every `needle`,
+  /// and dir_/out exactly as keep_previous_output() left it.
+  void expect_refused(const ToolRun& r, const std::vector<std::string>& needles) const {
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    ASSERT_FALSE(r.err.empty());
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+    EXPECT_EQ(r.err.rfind("offroad_replay: ", 0), 0u) << r.err;
+    for (const std::string& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << n << " not in: " << r.err;
+    EXPECT_EQ(offroad::test::slurp(dir_ / "out" / "keep.txt"), "previous run");
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "out"), fs::directory_iterator()), 1) << "out/ changed";
+  }
+
+  /// `--poses FILE --pose-format matrix` for the poses flat_sequence() wrote.
+  std::string matrix_poses() const { return "--poses " + (dir_ / "poses.txt").string() + " --pose-format matrix"; }
+
+  /// A .label file for `scan` (every point class 0) with `delta` records more or fewer.
+  void write_labels(const fs::path& scan, const fs::path& label, long delta) const {
+    const long records = static_cast<long>(fs::file_size(scan) / 16) + delta;
+    fs::create_directories(label.parent_path());
+    write(fs::relative(label, dir_).string(), std::string(static_cast<std::size_t>(4 * records), '\0'));
+  }
 };
 
 TEST_F(ReplayTool, FlatGroundHasNoHeightErrorAndNothingLethalWhereTheVehicleDrove) {
@@ -153,33 +183,123 @@ TEST_F(ReplayTool, LabelledRellisFrameIsScored) {
 TEST_F(ReplayTool, AWrongCountOfPosesFailsNamingTheFileAndWritesNothing) {
   const fs::path seq = flat_sequence(3, 0.0);
   write("short.txt", "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
-  fs::create_directories(dir_ / "out");
-  write("out/keep.txt", "previous run");
+  keep_previous_output();
   const ToolRun r = replay(seq, "--poses " + (dir_ / "short.txt").string() + " --pose-format matrix");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("short.txt"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("1 poses for 3 scans"), std::string::npos) << r.err;
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "out"), fs::directory_iterator()), 1);
+  expect_refused(r, {"short.txt: ", "1 poses for 3 scans"});
 }
 
 TEST_F(ReplayTool, ANonRigidPoseFailsNamingTheLine) {
   const fs::path seq = flat_sequence(2, 0.0);
   write("scaled.txt", "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
+  keep_previous_output();
   const ToolRun r = replay(seq, "--poses " + (dir_ / "scaled.txt").string() + " --pose-format matrix");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("scaled.txt:2"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ / "out" / "metrics.json"));
+  expect_refused(r, {"scaled.txt:2: not a rigid transform"});
 }
 
 TEST_F(ReplayTool, ATruncatedScanFailsNamingTheFileAndLeavesNoPartialOutput) {
   const fs::path seq = flat_sequence(3, 0.0);
   fs::resize_file(seq / "scan_2.bin", fs::file_size(seq / "scan_2.bin") - 6);
-  const ToolRun r = replay(seq, "--poses " + (dir_ / "poses.txt").string() + " --pose-format matrix");
+  keep_previous_output();
+  const ToolRun r = replay(seq, matrix_poses());
+  expect_refused(r, {"scan_2.bin"});  // scans 0 and 1 were mapped and drawn: their figures are gone too
+}
+
+TEST_F(ReplayTool, AReplayTimeErrorRemovesAnOutputFolderItCreated) {
+  const fs::path seq = flat_sequence(2, 0.0);
+  fs::resize_file(seq / "scan_1.bin", fs::file_size(seq / "scan_1.bin") - 6);
+  const ToolRun r = replay(seq, matrix_poses(), "new_out");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("scan_2.bin"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ / "out" / "metrics.json"));
-  EXPECT_FALSE(fs::exists(dir_ / "out" / "frames"));
-  EXPECT_FALSE(fs::exists(dir_ / "out" / ".offroad_replay.partial"));
+  EXPECT_NE(r.err.find("scan_1.bin"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "new_out"));
+}
+
+TEST_F(ReplayTool, AMissingScanFailsNamingItBeforeThePoseCount) {
+  // scan_1.bin is a dangling link: the folder lister passes over it, so without the check the
+  // error would blame the pose file (3 poses for 2 scans) instead of the hole in the drive.
+  const fs::path seq = flat_sequence(3, 0.0);
+  fs::remove(seq / "scan_1.bin");
+  fs::create_symlink(dir_ / "nothing_here.bin", seq / "scan_1.bin");
+  keep_previous_output();
+  const ToolRun r = replay(seq, matrix_poses());
+  expect_refused(r, {"scan_1.bin: missing scan", "nothing_here.bin"});
+}
+
+TEST_F(ReplayTool, ALabelFileOfTheWrongSizeFailsNamingIt) {
+  const fs::path seq = flat_sequence(2, 0.0);
+  write_labels(seq / "scan_0.bin", dir_ / "labels" / "scan_0.label", 0);
+  write_labels(seq / "scan_1.bin", dir_ / "labels" / "scan_1.label", -1);
+  keep_previous_output();
+  const ToolRun r = replay(seq, matrix_poses() + " --labels " + (dir_ / "labels").string());
+  expect_refused(r, {"scan_1.label: label file of", "does not match its scan"});
+}
+
+TEST_F(ReplayTool, AMissingLabelFileFailsNamingItBeforeAnythingIsMapped) {
+  const fs::path seq = flat_sequence(2, 0.0);
+  write_labels(seq / "scan_0.bin", dir_ / "labels" / "scan_0.label", 0);
+  keep_previous_output();
+  const ToolRun r = replay(seq, matrix_poses() + " --labels " + (dir_ / "labels").string());
+  expect_refused(r, {(dir_ / "labels" / "scan_1.label").string() + ": missing .label file", "scan_1.bin"});
+}
+
+TEST_F(ReplayTool, ATumQuaternionThatIsNotUnitFailsNamingTheLine) {
+  const fs::path seq = flat_sequence(2, 0.0);
+  write("tum.txt", "0.0 0 0 1.5 0 0 0 1\n0.1 1 0 1.5 0 0 0.5 0.5\n");  // norm 0.707
+  keep_previous_output();
+  const ToolRun r = replay(seq, "--poses " + (dir_ / "tum.txt").string() + " --pose-format tum");
+  expect_refused(r, {"tum.txt:2: quaternion"});
+}
+
+TEST_F(ReplayTool, AKittiPoseFileWithoutTrInTheCalibFailsNamingTheCalib) {
+  const fs::path seq = flat_sequence(2, 0.0);
+  write("kitti.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 1 0 1 0 0 0 0 1 0\n");
+  write("calib.txt", "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nP1: 1 0 0 0 0 1 0 0 0 0 1 0\n");
+  keep_previous_output();
+  const ToolRun r = replay(seq, "--poses " + (dir_ / "kitti.txt").string() + " --pose-format kitti --calib " +
+                                    (dir_ / "calib.txt").string());
+  expect_refused(r, {"calib.txt:3: no Tr: line"});
+}
+
+TEST_F(ReplayTool, AnUnknownOptionFailsNamingIt) {
+  const fs::path seq = flat_sequence(1, 0.0);
+  keep_previous_output();
+  expect_refused(replay(seq, "--frobnicate 3"), {"unknown option '--frobnicate'", "(usage: offroad_replay"});
+  // Last on the line, it is still unknown rather than missing a value.
+  expect_refused(run(seq.string() + " --out " + (dir_ / "out").string() + " --frobnicate"),
+                 {"unknown option '--frobnicate'"});
+}
+
+TEST_F(ReplayTool, FirstPastTheEndFailsNamingTheOption) {
+  const fs::path seq = flat_sequence(3, 0.0);
+  keep_previous_output();
+  expect_refused(replay(seq, matrix_poses() + " --first 3"), {"--first 3 is past the last scan", "3 scans"});
+}
+
+TEST_F(ReplayTool, ObstacleClassesReplaceTheBuiltInList) {
+  OFFROAD_REQUIRE_DATA(scan, "lidar/rellis3d_os1_000104.bin");
+  const std::string labels = " --labels " + scan.parent_path().string();
+  const ToolRun all = replay(scan, labels, "all");
+  ASSERT_EQ(all.status, 0) << all.err;
+  const ToolRun trees = replay(scan, labels + " --obstacle-classes 4", "trees");  // RELLIS-3D tree only
+  ASSERT_EQ(trees.status, 0) << trees.err;
+  const long n_all = std::stol(field(all.out, "cells_obstacle", "labels:"));
+  const long n_trees = std::stol(field(trees.out, "cells_obstacle", "labels:"));
+  std::printf("obstacle cells: built-in list %ld, trees only %ld\n", n_all, n_trees);
+  EXPECT_LT(n_trees, n_all);
+  EXPECT_GT(n_trees, 0);
+}
+
+TEST_F(ReplayTool, AClassInBothListsOrClassesWithoutLabelsAreRefused) {
+  const fs::path scan = flat_sequence(1, 0.0) / "scan_0.bin";  // refused before any file is read
+  const std::string labels = " --labels " + dir_.string();
+  keep_previous_output();
+  // 3 (grass) is one of RELLIS-3D's built-in ground classes.
+  expect_refused(replay(scan, labels + " --obstacle-classes 4,3"), {"--obstacle-classes: class 3"});
+  expect_refused(replay(scan, labels + " --ground-classes 1,4"), {"--ground-classes: class 4"});
+  expect_refused(replay(scan, labels + " --obstacle-classes 4 --ground-classes 1,4"),
+                 {"--obstacle-classes and --ground-classes: class 4"});
+  expect_refused(replay(scan, labels + " --obstacle-classes 4,x"), {"--obstacle-classes expects class ids"});
+  expect_refused(replay(scan, labels + " --ground-classes 70000"), {"--ground-classes expects class ids"});
+  expect_refused(replay(scan, "--obstacle-classes 4"), {"--obstacle-classes needs --labels"});
 }
 
 TEST_F(ReplayTool, UsageErrorsNameTheArgument) {
