@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 using offroad::test::ToolRun;
 
 /// The value of `key` in the last printed line starting with `line_start` (key=value pairs).
-std::string field(const std::string& out, const std::string& key, const std::string& line_start = "frames=") {
+std::string replay_field(const std::string& out, const std::string& key, const std::string& line_start = "frames=") {
   std::istringstream lines(out);
   std::string line, found;
   while (std::getline(lines, line)) {
@@ -114,11 +114,11 @@ TEST_F(ReplayTool, FlatGroundHasNoHeightErrorAndNothingLethalWhereTheVehicleDrov
   const fs::path seq = flat_sequence(6, 0.0);
   const ToolRun r = replay(seq, "--poses " + (dir_ / "poses.txt").string() + " --pose-format matrix");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(field(r.out, "frames"), "6");
-  EXPECT_EQ(field(r.out, "height_err_p50"), "0.0000");
-  EXPECT_EQ(field(r.out, "height_err_p90"), "0.0000");
-  EXPECT_EQ(field(r.out, "driven_lethal"), "0");
-  EXPECT_GT(std::stol(field(r.out, "driven_cells")), 0);
+  EXPECT_EQ(replay_field(r.out, "frames"), "6");
+  EXPECT_EQ(replay_field(r.out, "height_err_p50"), "0.0000");
+  EXPECT_EQ(replay_field(r.out, "height_err_p90"), "0.0000");
+  EXPECT_EQ(replay_field(r.out, "driven_lethal"), "0");
+  EXPECT_GT(std::stol(replay_field(r.out, "driven_cells")), 0);
   for (const char* f : {"metrics.json", "overview.png", "frames/frame_000000.png", "frames/frame_000005.png",
                         "max_height.npy", "height_filled.npy", "cost.npy", "gradient.npy"}) {
     EXPECT_TRUE(fs::exists(dir_ / "out" / f)) << f;
@@ -132,7 +132,7 @@ TEST_F(ReplayTool, AWallAcrossTheTrajectoryIsDrivenLethal) {
   const fs::path seq = flat_sequence(10, 8.0);
   const ToolRun r = replay(seq, "--poses " + (dir_ / "poses.txt").string() + " --pose-format matrix");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_GT(std::stol(field(r.out, "driven_lethal")), 0) << r.out;
+  EXPECT_GT(std::stol(replay_field(r.out, "driven_lethal")), 0) << r.out;
 }
 
 TEST_F(ReplayTool, ScansGoInNaturalNumberOrderAndSelectionPicksFrames) {
@@ -140,13 +140,13 @@ TEST_F(ReplayTool, ScansGoInNaturalNumberOrderAndSelectionPicksFrames) {
   const ToolRun r =
       replay(seq, "--poses " + (dir_ / "poses.txt").string() + " --pose-format matrix --first 1 --every 5");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(field(r.out, "frames"), "3");  // scans 1, 6, 11
+  EXPECT_EQ(replay_field(r.out, "frames"), "3");  // scans 1, 6, 11
   const std::string json = offroad::test::slurp(dir_ / "out" / "metrics.json");
   const auto s1 = json.find("\"scan_1.bin\""), s6 = json.find("\"scan_6.bin\""), s11 = json.find("\"scan_11.bin\"");
   ASSERT_NE(s1, std::string::npos);
   EXPECT_LT(s1, s6);
   EXPECT_LT(s6, s11);
-  EXPECT_EQ(field(r.out, "height_err_p50"), "0.0000");  // the recorded poses place each scan exactly
+  EXPECT_EQ(replay_field(r.out, "height_err_p50"), "0.0000");  // the recorded poses place each scan exactly
 }
 
 TEST_F(ReplayTool, KittiSequenceEndToEndAndTwoRunsAgree) {
@@ -154,10 +154,10 @@ TEST_F(ReplayTool, KittiSequenceEndToEndAndTwoRunsAgree) {
   const fs::path folder = seq.parent_path();
   const ToolRun a = replay(folder, "", "a");
   ASSERT_EQ(a.status, 0) << a.err;
-  EXPECT_EQ(field(a.out, "frames"), "16");
-  EXPECT_EQ(field(a.out, "driven_lethal"), "0") << a.out;   // the car drove there
-  EXPECT_GT(std::stol(field(a.out, "driven_cells")), 200);  // 12.9 m of driving, 0.2 m cells
-  EXPECT_LT(std::stod(field(a.out, "height_err_p50")), 0.1) << a.out;
+  EXPECT_EQ(replay_field(a.out, "frames"), "16");
+  EXPECT_EQ(replay_field(a.out, "driven_lethal"), "0") << a.out;   // the car drove there
+  EXPECT_GT(std::stol(replay_field(a.out, "driven_cells")), 200);  // 12.9 m of driving, 0.2 m cells
+  EXPECT_LT(std::stod(replay_field(a.out, "height_err_p50")), 0.1) << a.out;
   const ToolRun b = replay(folder, "", "b");
   ASSERT_EQ(b.status, 0) << b.err;
   for (const char* f : {"frames/frame_000007.png", "overview.png", "cost.npy", "max_height.npy"}) {
@@ -171,11 +171,11 @@ TEST_F(ReplayTool, LabelledRellisFrameIsScored) {
   OFFROAD_REQUIRE_DATA(scan, "lidar/rellis3d_os1_000104.bin");
   const ToolRun r = replay(scan, "--labels " + scan.parent_path().string());
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(field(r.out, "frames"), "1");
-  const std::string obstacle_cells = field(r.out, "cells_obstacle", "labels:");
+  EXPECT_EQ(replay_field(r.out, "frames"), "1");
+  const std::string obstacle_cells = replay_field(r.out, "cells_obstacle", "labels:");
   ASSERT_FALSE(obstacle_cells.empty()) << r.out;
   EXPECT_GT(std::stol(obstacle_cells), 100);
-  const double recall = std::stod(field(r.out, "lethal_recall", "labels:"));
+  const double recall = std::stod(replay_field(r.out, "lethal_recall", "labels:"));
   EXPECT_GT(recall, 0.2);
   EXPECT_LE(recall, 1.0);
 }
@@ -281,8 +281,8 @@ TEST_F(ReplayTool, ObstacleClassesReplaceTheBuiltInList) {
   ASSERT_EQ(all.status, 0) << all.err;
   const ToolRun trees = replay(scan, labels + " --obstacle-classes 4", "trees");  // RELLIS-3D tree only
   ASSERT_EQ(trees.status, 0) << trees.err;
-  const long n_all = std::stol(field(all.out, "cells_obstacle", "labels:"));
-  const long n_trees = std::stol(field(trees.out, "cells_obstacle", "labels:"));
+  const long n_all = std::stol(replay_field(all.out, "cells_obstacle", "labels:"));
+  const long n_trees = std::stol(replay_field(trees.out, "cells_obstacle", "labels:"));
   std::printf("obstacle cells: built-in list %ld, trees only %ld\n", n_all, n_trees);
   EXPECT_LT(n_trees, n_all);
   EXPECT_GT(n_trees, 0);
