@@ -20,6 +20,10 @@ option(OFFROAD_BUILD_BENCHMARKS "Build offroad_benchmarks (needs Google Benchmar
 option(OFFROAD_INSTALL "Generate offroad's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_WARNINGS_AS_ERRORS "Treat compiler warnings as errors in offroad's own targets" OFF)
 option(OFFROAD_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+# CI's time: one translation unit per test executable (gtest, Eigen and the library headers parsed,
+# and their templates instantiated and optimised, once per executable rather than once per file).
+# OFF by default: an edit to one test file then rebuilds only that file.
+option(OFFROAD_UNITY_BUILD "Unity-build offroad's test executables (faster full builds, as in CI)" OFF)
 
 include(GNUInstallDirs)
 

@@ -17,6 +17,13 @@ add_executable(offroad_benchmarks
   bench_replay.cpp)
 target_link_libraries(offroad_benchmarks PRIVATE offroad::offroad offroad_warnings benchmark::benchmark_main)
 target_compile_definitions(offroad_benchmarks PRIVATE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
+# OFFROAD_UNITY_BUILD (CI): the whole-pipeline benchmarks share one translation unit, so g++ -O3
+# instantiates and optimises the pipeline once (89 s of CPU instead of 95 + 88 s for the first two);
+# the others stay apart.
+if(OFFROAD_UNITY_BUILD AND NOT CMAKE_VERSION VERSION_LESS 3.18)
+  set_source_files_properties(bench_pipeline.cpp bench_pipeline_threaded.cpp bench_replay.cpp PROPERTIES UNITY_GROUP pipeline)
+  set_target_properties(offroad_benchmarks PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+endif()
 
 # Boost.Graph is the peer of AStarGrid in bench_astar.cpp: a benchmark-only, header-only dependency
 # (Debian libboost-graph-dev), never one of the library. Without it the peer benchmark is left out.

@@ -74,6 +74,11 @@ endif()
 add_executable(offroad_replay replay/replay_main.cpp replay/replay_input.cpp replay/replay_run.cpp
                               replay/replay_figures.cpp)
 target_link_libraries(offroad_replay PRIVATE offroad_examples_common offroad_warnings)
+# Its tests replay a real 16-scan sequence twice: like the run-heavy test executables, the tool
+# takes OFFROAD_SLOW_TEST_OPTIONS (tests/CMakeLists.txt; -O1 in CI's sanitizer build).
+if(OFFROAD_BUILD_TESTS AND OFFROAD_SLOW_TEST_OPTIONS)
+  target_compile_options(offroad_replay PRIVATE ${OFFROAD_SLOW_TEST_OPTIONS})
+endif()
 
 if(OFFROAD_BUILD_TESTS)
   target_sources(offroad_test_tools PRIVATE tests/test_replay.cpp)

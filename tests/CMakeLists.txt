@@ -7,10 +7,35 @@ target_include_directories(offroad_test_support INTERFACE "${CMAKE_CURRENT_SOURC
 target_compile_definitions(offroad_test_support INTERFACE "OFFROAD_DATA_DIR_DEFAULT=\"${OFFROAD_DATA_DIR}\"")
 target_link_libraries(offroad_test_support INTERFACE offroad::offroad offroad_warnings GTest::gtest GTest::gtest_main)
 
+# Test executables whose run, not their compile, dominates an unoptimised build (measured under
+# clang ASan+UBSan: offroad_test_planning runs 90 s at -O0, 8 s at -O1, and compiles in 20 s at
+# -O0, 65 s at -O1; offroad_test_pipeline_loop and offroad_test_io cost as much or more in all at
+# -O1). CI's ASan build passes -DOFFROAD_SLOW_TEST_OPTIONS=-O1; empty (nothing added) by default.
+set(OFFROAD_SLOW_TEST_OPTIONS "" CACHE STRING "Extra compile options of the run-heavy test executables")
+set(OFFROAD_SLOW_TESTS planning)
+
+# Test executables left out of OFFROAD_UNITY_BUILD: their sources share little, and g++ -O3 takes
+# longer over the one big file than over the separate ones (offroad_test_control: 224 s of CPU
+# unity, 192 s apart; offroad_test_planning: 39 s unity, 61 s apart).
+set(OFFROAD_NO_UNITY_TESTS control)
+
 # One executable per component folder: offroad_add_test(<folder> <sources...>).
+# With OFFROAD_UNITY_BUILD all sources of one executable, including those added later with
+# target_sources(), are compiled as one translation unit, so file-scope names (anonymous-namespace
+# helpers, static functions, using-declarations, macros) must differ between the files of one
+# executable. A file that cannot follow that is left out of the unity file:
+#   set_source_files_properties(test_x.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 function(offroad_add_test folder)
   set(target "offroad_test_${folder}")
   add_executable(${target} ${ARGN})
+  if(OFFROAD_UNITY_BUILD AND NOT folder IN_LIST OFFROAD_NO_UNITY_TESTS)
+    # Batch size 0: one unity file per executable whatever its number of sources; the 20-odd
+    # executables still keep both cores busy.
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  endif()
+  if(folder IN_LIST OFFROAD_SLOW_TESTS)
+    target_compile_options(${target} PRIVATE ${OFFROAD_SLOW_TEST_OPTIONS})
+  endif()
   target_link_libraries(${target} PRIVATE offroad_test_support)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/tests")
   gtest_discover_tests(${target} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60

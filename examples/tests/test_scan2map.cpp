@@ -40,7 +40,7 @@ class Scan2MapTool : public offroad::test::ToolTest {
 };
 
 /// The last line's key=value pairs.
-std::string field(const std::string& out, const std::string& key) {
+std::string summary_field(const std::string& out, const std::string& key) {
   const auto last = out.rfind("points_in=");
   const auto at = out.find(key + "=", last);
   if (last == std::string::npos || at == std::string::npos) return "";
@@ -62,11 +62,11 @@ TEST_F(Scan2MapTool, SyntheticScanLandsInTheExpectedCells) {
       run("--kitti " + scan.string() + " --pose 10,-5,2,0,0,1.5707963267948966 --size 64 --resolution 0.5 " + "--out " +
           (dir_ / "out").string());
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(field(r.out, "points_in"), "5");
-  EXPECT_EQ(field(r.out, "points_used"), "3");
-  EXPECT_EQ(field(r.out, "points_rejected"), "2");
-  EXPECT_EQ(field(r.out, "cells_observed"), "2");
-  EXPECT_EQ(field(r.out, "obstacles"), "1");
+  EXPECT_EQ(summary_field(r.out, "points_in"), "5");
+  EXPECT_EQ(summary_field(r.out, "points_used"), "3");
+  EXPECT_EQ(summary_field(r.out, "points_rejected"), "2");
+  EXPECT_EQ(summary_field(r.out, "cells_observed"), "2");
+  EXPECT_EQ(summary_field(r.out, "obstacles"), "1");
 
   const auto max_h = offroad::read_npy_float32((dir_ / "out" / "max_height.npy").string());
   const auto min_h = offroad::read_npy_float32((dir_ / "out" / "min_height.npy").string());
@@ -140,7 +140,7 @@ TEST_F(Scan2MapTool, RealRellisScanMatchesTheLibraryCellByCell) {
   const ToolRun r =
       run("--kitti " + scan.string() + " --pose 3,-2,1.1,0.02,-0.03,0.7 --out " + (dir_ / "out").string());
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(field(r.out, "points_in"), "37334");
+  EXPECT_EQ(summary_field(r.out, "points_in"), "37334");
 
   // The same scan through the library in-process.
   const auto cloud = offroad::read_kitti_scan(scan.string());
@@ -153,8 +153,8 @@ TEST_F(Scan2MapTool, RealRellisScanMatchesTheLibraryCellByCell) {
           .cast<float>();
   pose.translation() = Eigen::Vector3f(3.0f, -2.0f, 1.1f);
   const auto stats = offroad::ScanRasterizer().rasterize(cloud.cloud.points(), pose, layers);
-  EXPECT_EQ(field(r.out, "points_used"), std::to_string(stats.points_used));
-  EXPECT_EQ(field(r.out, "obstacles"), std::to_string(stats.obstacle_cells));
+  EXPECT_EQ(summary_field(r.out, "points_used"), std::to_string(stats.points_used));
+  EXPECT_EQ(summary_field(r.out, "obstacles"), std::to_string(stats.obstacle_cells));
   offroad::GridArray<float> expected;
   layers.extract(offroad::ScanLayer::kMinHeight, expected);
   const auto got = offroad::read_npy_float32((dir_ / "out" / "min_height.npy").string());

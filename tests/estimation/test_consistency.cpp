@@ -66,7 +66,7 @@ ConsistencyResult run_monte_carlo(std::uint64_t base_seed, int runs, double gps_
   const DriveNoise noise;
   const Eigen::Vector2d antenna(0.6, 0.25);
   constexpr int kSteps = 500;  // 10 s at 50 Hz: odometry + IMU every step, heading 10 Hz, GPS 5 Hz
-  constexpr double kDt = 0.02;
+  constexpr double kStepS = 0.02;
   constexpr int kCheckEvery = 5;
   PlanarModel::State x0;
   x0 << 0.0, 0.0, 0.3, 2.0, 0.1;
@@ -89,7 +89,7 @@ ConsistencyResult run_monte_carlo(std::uint64_t base_seed, int runs, double gps_
     PlanarModel::State n0;
     for (int i = 0; i < 5; ++i) n0[i] = normal(rng);
     const PlanarModel::State truth0 = x0 + L0 * n0;
-    const auto steps = offroad::test::simulate_drive(seed, truth0, kSteps, kDt, noise, antenna);
+    const auto steps = offroad::test::simulate_drive(seed, truth0, kSteps, kStepS, noise, antenna);
 
     PlanarFusion fusion(params);
     fusion.reset(0.0, x0, P0);

@@ -21,7 +21,7 @@
 namespace offroad {
 namespace {
 
-constexpr double kRes = 0.2;
+constexpr double kCellM = 0.2;
 constexpr std::uint16_t kGrass = 3, kTree = 4, kFence = 18, kBush = 19;
 
 /// A world-frame labelled cloud under construction.
@@ -34,7 +34,7 @@ struct Scene {
     points.emplace_back(x, y, z);
     labels.push_back(label);
     if (label == kGrass) {
-      ground_cells.insert({static_cast<int>(std::floor(x / kRes)), static_cast<int>(std::floor(y / kRes))});
+      ground_cells.insert({static_cast<int>(std::floor(x / kCellM)), static_cast<int>(std::floor(y / kCellM))});
     }
   }
   /// Points of `label` in global cell (gx, gy), at the given heights, each inside the cell.
@@ -42,7 +42,7 @@ struct Scene {
     int k = 0;
     for (const double z : heights) {
       const double o = 0.04 + 0.03 * (k++ % 4);
-      add((gx + 0.5) * kRes + o - 0.08, gy * kRes + 0.1 + 0.5 * (o - 0.08), z, label);
+      add((gx + 0.5) * kCellM + o - 0.08, gy * kCellM + 0.1 + 0.5 * (o - 0.08), z, label);
     }
   }
 };
@@ -73,7 +73,7 @@ Scene synthetic_scene() {
 
 /// The hand-made map: all cells free except those set.
 struct Map {
-  GridGeometry g = GridGeometry::centred_on(0.0, 0.0, 128, kRes);
+  GridGeometry g = GridGeometry::centred_on(0.0, 0.0, 128, kCellM);
   GridArray<float> cost = GridArray<float>::Zero(128, 128);
   GridArray<std::uint8_t> obstacle = GridArray<std::uint8_t>::Zero(128, 128);
   void lethal(std::int64_t gx, std::int64_t gy) { cost(gy - g.origin_gy, gx - g.origin_gx) = kLethalCost; }
@@ -112,7 +112,7 @@ TEST(LabelScorer, SyntheticSceneGivesTheConstructedCounts) {
   // bush cell (the hole's trunk cell holds no grass).
   long grass_cells = 0;
   for (const auto& [gx, gy] : scene.ground_cells)
-    grass_cells += std::hypot((gx + 0.5) * kRes, (gy + 0.5) * kRes) <= 10.0;
+    grass_cells += std::hypot((gx + 0.5) * kCellM, (gy + 0.5) * kCellM) <= 10.0;
   EXPECT_EQ(c.cells_obstacle, 14);
   EXPECT_EQ(c.cells_free, grass_cells - 14 - 1);
   EXPECT_EQ(c.cells_no_ground, 1);

@@ -24,13 +24,13 @@ class GradientTest : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
 // Readable test names (float/double); a name generator also keeps clang's -Wpedantic quiet about
 // the macro's empty variadic argument.
-struct ScalarNames {
+struct GradientScalarNames {
   template <typename T>
   static std::string GetName(int) {
     return std::is_same_v<T, float> ? "float" : "double";
   }
 };
-TYPED_TEST_SUITE(GradientTest, Scalars, ScalarNames);
+TYPED_TEST_SUITE(GradientTest, Scalars, GradientScalarNames);
 
 template <typename Scalar>
 double tolerance() {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every libFuzzer target (fuzz_*) found in BUILD_DIR for SECONDS each, one after the other.
+# Runs every libFuzzer target (fuzz_*) found in BUILD_DIR for SECONDS each, FUZZ_JOBS at a time.
 #   tests/fuzz/run_fuzzers.sh BUILD_DIR SECONDS
 # Target fuzz_<name> starts from a temporary copy of tests/fuzz/corpus/<name>/ (the committed
 # corpus is never written) with tests/fuzz/<name>.dict when present. Any crash, sanitizer
@@ -7,7 +7,10 @@
 # is a finding: its input is kept in BUILD_DIR/fuzz-findings/<name>/ and the script exits 1.
 # Prints one line per target (executions, exec/s, corpus growth) and then
 # `fuzzers=<N> findings=<M> executions=<total>`.
-# Environment: FUZZ_ARGS adds libFuzzer options to every run (e.g. FUZZ_ARGS=-max_len=65536).
+# Environment: FUZZ_ARGS adds libFuzzer options to every run (e.g. FUZZ_ARGS=-max_len=65536);
+# FUZZ_JOBS is how many targets run at once (default: the number of cores). Each libFuzzer process
+# is single-threaded and gets SECONDS of its own, so with one process per core every target keeps
+# its full time and rate; the lines are printed in target order once all have finished.
 set -euo pipefail
 
 if [ $# -ne 2 ] || ! [[ $2 =~ ^[0-9]+$ ]] || [ "$2" -lt 1 ]; then
@@ -29,13 +32,19 @@ fi
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-fuzzers=0
-findings=0
-executions=0
-for binary in "${binaries[@]}"; do
+jobs=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 1)}
+if ! [[ $jobs =~ ^[0-9]+$ ]] || [ "$jobs" -lt 1 ]; then
+  echo "run_fuzzers: FUZZ_JOBS must be a positive integer" >&2
+  exit 2
+fi
+
+# fuzz_one BINARY: one target for SECONDS from its seeds; writes its report line to
+# $work/<name>/line and, as "<findings> <executions>", its counts to $work/<name>/counts.
+fuzz_one() {
+  local binary=$1 target name corpus artifacts seeds log status runs secs found keep corpus_now rate
+  local options
   target=$(basename "$binary")
   name=${target#fuzz_}
-  fuzzers=$((fuzzers + 1))
   corpus="$work/$name/corpus"
   artifacts="$work/$name/artifacts"
   mkdir -p "$corpus" "$artifacts"
@@ -56,20 +65,51 @@ for binary in "${binaries[@]}"; do
   secs=$(sed -n 's/^Done \([0-9]*\) runs in \([0-9]*\) second.*/\2/p' "$log" | tail -n 1)
   found=$(find "$artifacts" -type f | wc -l)
   if [ "$status" -ne 0 ] || [ "$found" -ne 0 ] || [ -z "$runs" ]; then
-    findings=$((findings + (found > 0 ? found : 1)))
     keep="$build_dir/fuzz-findings/$name"
     mkdir -p "$keep"
     cp -R "$artifacts/." "$keep/" 2>/dev/null || true
     cp "$log" "$keep/log.txt"
-    echo "FINDING $target: exit status $status, $found input(s) kept in $keep (log: $keep/log.txt)"
-    grep -E 'ERROR: |SUMMARY: |fuzz invariant violated|runtime error|deadly signal|uncaught exception' "$log" |
-      head -n 8 | sed 's/^/    /' || true
+    {
+      echo "FINDING $target: exit status $status, $found input(s) kept in $keep (log: $keep/log.txt)"
+      grep -E 'ERROR: |SUMMARY: |fuzz invariant violated|runtime error|deadly signal|uncaught exception' "$log" |
+        head -n 8 | sed 's/^/    /' || true
+    } >"$work/$name/line"
+    echo "$((found > 0 ? found : 1)) 0" >"$work/$name/counts"
   else
-    executions=$((executions + runs))
     corpus_now=$(find "$corpus" -type f | wc -l)
     rate=$((runs / (secs > 0 ? secs : 1)))
-    echo "ok $target: $runs runs in ${secs}s ($rate exec/s), corpus $seeds -> $corpus_now inputs"
+    echo "ok $target: $runs runs in ${secs}s ($rate exec/s), corpus $seeds -> $corpus_now inputs" >"$work/$name/line"
+    echo "0 $runs" >"$work/$name/counts"
   fi
+}
+
+running=0
+for binary in "${binaries[@]}"; do
+  if [ "$running" -ge "$jobs" ]; then
+    wait -n || true
+    running=$((running - 1))
+  fi
+  fuzz_one "$binary" &
+  running=$((running + 1))
+done
+wait
+
+fuzzers=0
+findings=0
+executions=0
+for binary in "${binaries[@]}"; do
+  name=$(basename "$binary")
+  name=${name#fuzz_}
+  fuzzers=$((fuzzers + 1))
+  if [ -f "$work/$name/counts" ]; then
+    read -r found runs <"$work/$name/counts"
+    cat "$work/$name/line"
+  else
+    found=1 runs=0
+    echo "FINDING fuzz_$name: the runner itself failed (no result)"
+  fi
+  findings=$((findings + found))
+  executions=$((executions + runs))
 done
 echo "fuzzers=$fuzzers findings=$findings executions=$executions"
 [ "$findings" -eq 0 ]

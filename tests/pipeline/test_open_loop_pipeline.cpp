@@ -26,7 +26,7 @@ using offroad::PipelineStatus;
 using offroad::Pose2d;
 using offroad::testing::FakeMapper;
 
-const std::vector<Eigen::Vector3f> kNoPoints;
+const std::vector<Eigen::Vector3f> kEmptyScan;
 
 PipelineParams world_params() {
   PipelineParams params;
@@ -52,14 +52,14 @@ TEST(OpenLoopPipeline, PlansAndSamplesAsTheClosedLoopAtTheSamePose) {
   x0 << pose.x, pose.y, pose.yaw, 0.0, 0.0;
   closed.fusion().reset(0.0, x0, offroad::PlanarModel::Covariance::Identity() * 0.01);
   closed.set_goal(goal);
-  ASSERT_TRUE(closed.add_scan(0.0, kNoPoints, base_z));
+  ASSERT_TRUE(closed.add_scan(0.0, kEmptyScan, base_z));
   const offroad::PipelineCommand closed_cmd = closed.step(0.0);
 
   OpenLoopPipeline<FakeMapper> open(params);
   add_wall(open.mapper());
   const Eigen::Isometry3d world_from_sensor =
       offroad::PlanarFusion::pose3(pose.x, pose.y, base_z, 0.0, 0.0, pose.yaw) * params.base_from_sensor;
-  ASSERT_TRUE(open.add_scan(kNoPoints, world_from_sensor));
+  ASSERT_TRUE(open.add_scan(kEmptyScan, world_from_sensor));
   const offroad::PipelineCommand open_cmd = open.step(0.0, open.base_pose(world_from_sensor), goal);
 
   EXPECT_TRUE(open.mapper().last_pose.isApprox(closed.mapper().last_pose, 1e-6f));
@@ -87,8 +87,8 @@ TEST(OpenLoopPipeline, MapsEveryScanAtItsWholeRecordedPose) {
        Eigen::AngleAxisd(-0.03, Eigen::Vector3d::UnitX()))
           .toRotationMatrix();
   pose.translation() = Eigen::Vector3d(3.0, -2.0, 1.7);
-  ASSERT_TRUE(open.add_scan(kNoPoints, pose));
-  ASSERT_TRUE(open.add_scan(kNoPoints, pose));  // no rate gate: the recording sets the rate
+  ASSERT_TRUE(open.add_scan(kEmptyScan, pose));
+  ASSERT_TRUE(open.add_scan(kEmptyScan, pose));  // no rate gate: the recording sets the rate
   EXPECT_EQ(open.mapper().updates, 2);
   EXPECT_TRUE(open.mapper().last_pose.matrix().isApprox(pose.cast<float>().matrix(), 1e-6f));
   EXPECT_EQ(open.telemetry().counters.scans_mapped, 2u);
@@ -114,7 +114,7 @@ TEST(OpenLoopPipeline, WaitsForAMapThenArrivesWithinTheTolerance) {
   OpenLoopPipeline<FakeMapper> open(params);
   const Pose2d pose{0.0, 0.0, 0.0};
   EXPECT_EQ(open.step(0.0, pose, {10.0, 0.0}).status, PipelineStatus::kWaitingForMap);
-  open.add_scan(kNoPoints, Eigen::Isometry3d::Identity());
+  open.add_scan(kEmptyScan, Eigen::Isometry3d::Identity());
   EXPECT_EQ(open.step(0.1, pose, {10.0, 0.0}).status, PipelineStatus::kDriving);
   const offroad::PipelineCommand at_goal = open.step(0.2, pose, {0.5 * params.goal_tolerance_m, 0.0});
   EXPECT_EQ(at_goal.status, PipelineStatus::kArrived);

@@ -115,16 +115,16 @@ TEST(AStarGridEdgeCases, GoalABillionMetresAwayIsProjected) {
   for (int y = 2; y < 10; ++y) world.block(8, y);
   offroad::AStarGrid astar;
   const Eigen::Vector2d start_xy = world.geometry.cell_center(2, 4);
-  struct Case {
+  struct FarGoal {
     Eigen::Vector2d goal;
     Eigen::Vector2i cell;
   };
-  const Case cases[] = {{{1e9, start_xy.y()}, {19, 4}},
-                        {{-1e9, start_xy.y()}, {0, 4}},
-                        {{1e9, 1e9}, {19, 9}},
-                        {{1e300, -1e300}, {19, 0}},
-                        {{-1e9, -1e9}, {0, 0}}};
-  for (const Case& c : cases) {
+  const FarGoal cases[] = {{{1e9, start_xy.y()}, {19, 4}},
+                           {{-1e9, start_xy.y()}, {0, 4}},
+                           {{1e9, 1e9}, {19, 9}},
+                           {{1e300, -1e300}, {19, 0}},
+                           {{-1e9, -1e9}, {0, 0}}};
+  for (const FarGoal& c : cases) {
     const auto r = astar.plan_world(world.view(), start_xy, c.goal);
     ASSERT_EQ(r.status, AStarStatus::kReached) << c.goal.transpose();
     EXPECT_TRUE(r.goal_projected);

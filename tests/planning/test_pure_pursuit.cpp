@@ -17,7 +17,6 @@ using offroad::Pose2d;
 using offroad::PurePursuit;
 using offroad::PurePursuitParams;
 using Path = std::vector<Eigen::Vector2d>;
-constexpr double kPi = offroad::kPi<double>;
 
 PurePursuit make(double lookahead, double max_omega = std::numeric_limits<double>::infinity()) {
   PurePursuitParams p;
@@ -60,7 +59,7 @@ TEST(PurePursuit, CornerTargetLiesOnSecondLeg) {
   ASSERT_TRUE(t.has_value());
   EXPECT_NEAR(t->point.x(), 10.0, 1e-9);
   EXPECT_NEAR(t->point.y(), std::sqrt(13.5 * 13.5 - 100.0), 1e-9);
-  EXPECT_NEAR(t->heading_rad, kPi / 2, 1e-12);
+  EXPECT_NEAR(t->heading_rad, offroad::kPi<double> / 2, 1e-12);
   EXPECT_EQ(t->segment, 1u);
 }
 
@@ -71,7 +70,7 @@ TEST(PurePursuit, ShortPathEndsAtLastPoint) {
   ASSERT_TRUE(t.has_value());
   EXPECT_TRUE(t->at_path_end);
   EXPECT_EQ(t->point, Eigen::Vector2d(3.0, 4.0));
-  EXPECT_NEAR(t->heading_rad, kPi / 2, 1e-12);
+  EXPECT_NEAR(t->heading_rad, offroad::kPi<double> / 2, 1e-12);
 }
 
 TEST(PurePursuit, FarFromPathSteersToClosestPoint) {
@@ -115,7 +114,7 @@ TEST(PurePursuit, SinglePointPathIsTargetWithBearing) {
   const auto t = pp.target({0.0, 0.0, 0.0}, path);
   ASSERT_TRUE(t.has_value());
   EXPECT_TRUE(t->at_path_end);
-  EXPECT_NEAR(t->heading_rad, kPi / 4, 1e-12);
+  EXPECT_NEAR(t->heading_rad, offroad::kPi<double> / 4, 1e-12);
 }
 
 TEST(PurePursuit, AcceptsAnyContiguousRangeOfPoints) {
@@ -182,7 +181,7 @@ TEST(PurePursuit, ClosedLoopConvergesToStraightPath) {
     if (k > 1000) worst_late = std::max(worst_late, std::abs(pose.y));
   }
   EXPECT_LT(worst_late, 0.01);
-  EXPECT_NEAR(std::remainder(pose.yaw, 2 * kPi), 0.0, 0.01);
+  EXPECT_NEAR(std::remainder(pose.yaw, 2 * offroad::kPi<double>), 0.0, 0.01);
 }
 
 TEST(PurePursuit, ParameterValidation) {
