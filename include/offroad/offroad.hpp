@@ -24,6 +24,7 @@
 #include "offroad/core/pose2.hpp"
 #include "offroad/core/sensor_mount.hpp"
 #include "offroad/core/simd_dispatch.hpp"
+#include "offroad/core/small_cholesky.hpp"
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/costmap/inflation.hpp"

@@ -30,7 +30,6 @@
 ///   Scalar terminal_cost(int k, const State& x) const;
 ///   void terminal_expansion(int k, const State& x, CostExpansion<...>& e) const;  // lx, lxx only
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
 
@@ -47,6 +46,7 @@
 #include "offroad/control/detail/ilqr_model_traits.hpp"
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
+#include "offroad/core/small_cholesky.hpp"
 
 namespace offroad {
 
@@ -577,8 +577,8 @@ class ILQR {
         if (box_qp_.clamped(j)) K.row(j) = bound_slope.row(j);
       }
     } else {
-      llt_.compute(quu_reg);
-      if (llt_.info() != Eigen::Success) return false;
+      cholesky_factor_ = quu_reg;
+      if (!detail::cholesky_in_place(cholesky_factor_)) return false;
       const ControlMatrix quu_inverse = quu_reg.inverse();
       kff = -(quu_inverse * qu);
       K = -(quu_inverse * qux);
@@ -636,7 +636,7 @@ class ILQR {
   Scalar dv1_ = Scalar(0);
   Scalar dv2_ = Scalar(0);
   detail::BoxQP<Scalar, kControlDim> box_qp_;
-  Eigen::LLT<ControlMatrix> llt_;
+  ControlMatrix cholesky_factor_;  // the positive-definiteness test of Quu + mu I
 };
 
 }  // namespace offroad

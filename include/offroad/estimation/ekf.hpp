@@ -29,7 +29,6 @@
 /// inverted; the covariance update is Joseph's form, which stays symmetric positive semi-definite
 /// for any gain, and P is re-symmetrised after every step so rounding cannot accumulate asymmetry.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
@@ -42,6 +41,7 @@
 #include "offroad/core/assert.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
+#include "offroad/core/small_cholesky.hpp"
 
 namespace offroad {
 
@@ -266,8 +266,7 @@ class EKF {
     // R must be a covariance: its symmetric part positive semi-definite. A negative variance can
     // still leave S positive definite, and the Joseph form would then make P indefinite.
     const MeasurementCovariance<M> R_sym = Scalar(0.5) * (R + R.transpose());
-    const Eigen::LDLT<MeasurementCovariance<M>> r_ldlt(R_sym);
-    if (r_ldlt.info() != Eigen::Success || !r_ldlt.isPositive()) {
+    if (!detail::positive_semi_definite_ldlt(R_sym)) {
       return count(result, MeasurementStatus::kRejectedNumerical);
     }
 
@@ -275,16 +274,20 @@ class EKF {
     PHt.noalias() = P_ * H.transpose();
     MeasurementCovariance<M> S = R_sym;
     S.noalias() += H * PHt;
-    const Eigen::LLT<MeasurementCovariance<M>> llt(S);
-    if (llt.info() != Eigen::Success) return count(result, MeasurementStatus::kRejectedNumerical);
+    MeasurementCovariance<M> L = S;  // its lower triangle becomes the Cholesky factor of S
+    if (!detail::cholesky_in_place(L)) return count(result, MeasurementStatus::kRejectedNumerical);
 
-    const Scalar nis = llt.matrixL().solve(y).squaredNorm();
+    MeasurementVector<M> whitened = y;
+    detail::solve_lower_in_place(L, whitened);
+    const Scalar nis = whitened.squaredNorm();
     result.nis = static_cast<double>(nis);
     if (!std::isfinite(nis)) return count(result, MeasurementStatus::kRejectedNumerical);
     if (nis > gate_chi2) return count(result, MeasurementStatus::kRejectedGate);
 
     // K = P Hᵀ S⁻¹, solved as Kᵀ = S⁻¹ (H P) since S and P are symmetric.
-    const Eigen::Matrix<Scalar, kStateSize, M> K = llt.solve(PHt.transpose()).transpose();
+    Eigen::Matrix<Scalar, M, kStateSize> Kt = PHt.transpose();
+    detail::solve_cholesky_in_place(L, Kt);
+    const Eigen::Matrix<Scalar, kStateSize, M> K = Kt.transpose();
     State x_next = x_;
     x_next.noalias() += K * y;
     detail::wrap_components<kStateAngleMask>(x_next);
@@ -402,8 +405,8 @@ class EKF {
     const Scalar scale = P.cwiseAbs().maxCoeff();
     if (!(scale > Scalar(0))) return scale == Scalar(0);
     const Scalar tolerance = Scalar(1e-9) * std::max(Scalar(1), prior_scale / scale);
-    const Eigen::LLT<Covariance> llt(P / scale + tolerance * Covariance::Identity());
-    return llt.info() == Eigen::Success;
+    Covariance shifted = P / scale + tolerance * Covariance::Identity();
+    return detail::cholesky_in_place(shifted);
   }
 
   void condition_covariance(Covariance& P) const {

@@ -2,11 +2,11 @@
 /// \file
 /// The box-constrained QP of the ILQR backward pass (not API: included only from control/).
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
-
 #include <cmath>
+
+#include "offroad/core/small_cholesky.hpp"
 
 namespace offroad::detail {
 
@@ -21,7 +21,7 @@ struct BoxQP {
   using Vector = Eigen::Matrix<Scalar, M, 1>;
   using Matrix = Eigen::Matrix<Scalar, M, M>;
 
-  Eigen::LLT<Matrix> factor;
+  Matrix factor;  ///< the Cholesky factor of H on the free subspace (lower triangle)
   Matrix free_inverse;
   Eigen::Matrix<bool, M, 1> clamped;
 
@@ -83,8 +83,8 @@ struct BoxQP {
       }
     }
     // Cholesky only as the positive-definiteness test; the solves use the inverse.
-    factor.compute(masked);
-    if (factor.info() != Eigen::Success || !factor.matrixLLT().diagonal().allFinite()) return false;
+    factor = masked;
+    if (!cholesky_in_place(factor) || !factor.diagonal().allFinite()) return false;
     free_inverse = masked.inverse();
     return free_inverse.allFinite();
   }
