@@ -12,6 +12,8 @@
 #include "offroad/io/kitti_reader.hpp"
 #include "offroad/io/npy_writer.hpp"
 #include "offroad/io/pcd_reader.hpp"
+// The tests' LZF encoder (not the reader's code) makes the binary_compressed files.
+#include "../tests/io/lzf_test_compressor.hpp"
 
 namespace {
 
@@ -98,6 +100,43 @@ void BM_ParsePcdKitti00(benchmark::State& state) {
   state.SetBytesProcessed(bytes);
 }
 BENCHMARK(BM_ParsePcdKitti00)->Name("IoParse/pcd_kitti00")->Unit(benchmark::kMicrosecond);
+
+/// The same 16 KITTI 00 scans rewritten as DATA binary_compressed (fields one after another, LZF
+/// by the tests' greedy encoder), held in memory and parsed round-robin; bytes = compressed files.
+void BM_ParsePcdCompressedKitti00(benchmark::State& state) {
+  const std::filesystem::path dir = bench_data_dir() / "sequences" / "kitti00_000000-000015" / "velodyne";
+  std::vector<std::string> files;
+  const std::string data_line = "DATA binary\n";
+  for (int i = 0; i < 16; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d.pcd", i);
+    const std::filesystem::path path = dir / name;
+    if (bench_data_dir().empty() || !std::filesystem::exists(path)) {
+      state.SkipWithError("shared data sequences/kitti00_000000-000015/velodyne/*.pcd not found");
+      return;
+    }
+    const auto raw = offroad::detail::read_file_bytes(path.string());
+    const std::string file(raw.begin(), raw.end());
+    const std::size_t at = file.find(data_line);
+    const std::size_t points = (file.size() - at - data_line.size()) / 32;  // 8 float32 fields
+    const std::string soa = offroad::test::pcd_records_to_fields(
+        file.substr(at + data_line.size()), points, std::vector<std::size_t>(8, 4), std::vector<bool>(8, true));
+    offroad::test::LzfTestCompressor compressor(offroad::test::LzfMode::kGreedy);
+    files.push_back(file.substr(0, at) + "DATA binary_compressed\n" +
+                    offroad::test::pcd_compressed_block(compressor.compress(soa), soa.size()));
+  }
+  std::size_t next = 0;
+  long bytes = 0;
+  for (auto _ : state) {
+    const auto& file = files[next];
+    auto read = offroad::parse_pcd(file.data(), file.size());
+    benchmark::DoNotOptimize(read.cloud.data());
+    bytes += static_cast<long>(file.size());
+    next = (next + 1) % files.size();
+  }
+  state.SetBytesProcessed(bytes);
+}
+BENCHMARK(BM_ParsePcdCompressedKitti00)->Name("IoParse/pcd_compressed_kitti00")->Unit(benchmark::kMicrosecond);
 
 void BM_WriteNpy(benchmark::State& state) {
   const offroad::GridArray<float> layer = offroad::GridArray<float>::Random(512, 512);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "offroad/compose/terrain_mapper.hpp"
+#include "offroad/core/point_cloud2_view.hpp"
 #include "offroad/grid/circular_map_buffer.hpp"
 #include "offroad/mapping/scan_rasterizer.hpp"
 
@@ -106,6 +108,67 @@ void BM_ScanInsertSyntheticAvx2(benchmark::State& state) { run_insert(state, syn
 BENCHMARK(BM_ScanInsertSyntheticAvx2)->Name("ScanInsert/vlp32c_60k/avx2_build")->Unit(benchmark::kMicrosecond);
 void BM_ScanInsertSyntheticSse2(benchmark::State& state) { run_insert(state, synthetic_vlp32c(), LoopBuild::kSse2); }
 BENCHMARK(BM_ScanInsertSyntheticSse2)->Name("ScanInsert/vlp32c_60k/sse2_build")->Unit(benchmark::kMicrosecond);
+
+/// The synthetic revolution as a sensor_msgs/PointCloud2 carries it: x, y, z, intensity FLOAT32 at
+/// 0, 4, 8, `intensity_at`, ring UINT16 and time FLOAT32 after it, `point_step` bytes a point.
+/// The Velodyne driver (velodyne_pointcloud PointcloudXYZIRT) packs them: 12, 16, 18, step 22; PCL's
+/// PointXYZIRT struct pads them: 16, 20, 24, step 32.
+struct Pc2Bytes {
+  std::vector<std::uint8_t> data;
+  offroad::PointCloud2Layout layout;
+};
+
+Pc2Bytes as_pointcloud2(const Cloud& cloud, std::uint32_t intensity_at, std::uint32_t point_step) {
+  Pc2Bytes m;
+  const auto n = static_cast<std::uint32_t>(cloud.rows());
+  m.layout.width = n;
+  m.layout.point_step = point_step;
+  m.layout.row_step = n * point_step;
+  m.layout.is_dense = false;
+  m.layout.fields = {{"x", 0, 7, 1},
+                     {"y", 4, 7, 1},
+                     {"z", 8, 7, 1},
+                     {"intensity", intensity_at, 7, 1},
+                     {"ring", intensity_at + 4, 4, 1},
+                     {"time", intensity_at + (point_step == 22 ? 6 : 8), 7, 1}};
+  m.data.assign(static_cast<std::size_t>(n) * point_step, 0);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::uint8_t* p = m.data.data() + static_cast<std::size_t>(i) * point_step;
+    std::memcpy(p, cloud.row(i).data(), 3 * sizeof(float));
+    std::memcpy(p + intensity_at, &cloud(i, 3), sizeof(float));
+    const auto ring = static_cast<std::uint16_t>(i % 32);
+    std::memcpy(p + intensity_at + 4, &ring, sizeof ring);
+  }
+  return m;
+}
+
+void run_insert_view(benchmark::State& state, const Pc2Bytes& msg) {
+  const offroad::WrappingGridParams grid;
+  offroad::ScanLayers layers(grid);
+  offroad::ScanRasterizer rasterizer;
+  const Eigen::Isometry3f pose = vehicle_pose(10.3f, -5.2f);
+  offroad::ScanStats stats;
+  for (auto _ : state) {
+    // Built per message, as a subscriber callback does: validation is part of the cost.
+    const offroad::PointCloud2View view(msg.data.data(), msg.data.size(), msg.layout);
+    stats = rasterizer.rasterize(view, pose, layers);
+    benchmark::DoNotOptimize(stats);
+  }
+  state.SetLabel(rasterizer.uses_avx512() ? "AVX-512 build" : rasterizer.uses_avx2() ? "AVX2 build" : "SSE2 build");
+  state.counters["points_used"] = static_cast<double>(stats.points_used);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(msg.layout.width));
+}
+
+void BM_ScanInsertPointCloud2View(benchmark::State& state) {
+  run_insert_view(state, as_pointcloud2(synthetic_vlp32c(), 12, 22));
+}
+BENCHMARK(BM_ScanInsertPointCloud2View)->Name("ScanInsert/pointcloud2_view/vlp32c_60k")->Unit(benchmark::kMicrosecond);
+void BM_ScanInsertPointCloud2ViewPcl(benchmark::State& state) {
+  run_insert_view(state, as_pointcloud2(synthetic_vlp32c(), 16, 32));
+}
+BENCHMARK(BM_ScanInsertPointCloud2ViewPcl)
+    ->Name("ScanInsert/pointcloud2_view/vlp32c_60k/pcl_xyzirt32")
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_ScanInsertRellis(benchmark::State& state) {
   Cloud cloud;

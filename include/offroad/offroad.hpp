@@ -21,6 +21,7 @@
 #include "offroad/core/grid_view.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/point_access.hpp"
+#include "offroad/core/point_cloud2_view.hpp"
 #include "offroad/core/pose2.hpp"
 #include "offroad/core/sensor_mount.hpp"
 #include "offroad/core/simd_dispatch.hpp"

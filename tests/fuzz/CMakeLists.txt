@@ -23,6 +23,7 @@ offroad_add_fuzzer(esri_ascii_reader fuzz_esri_ascii_reader.cpp)
 offroad_add_fuzzer(params_reader fuzz_params_reader.cpp)
 offroad_add_fuzzer(movingai fuzz_movingai.cpp)
 offroad_add_fuzzer(astar_grid fuzz_astar_grid.cpp)
+offroad_add_fuzzer(point_cloud2_view fuzz_point_cloud2_view.cpp)
 # Floating-point-heavy targets: comparison tracing turns every double compare inside Eigen into
 # coverage features (11 k of them for the fusion), and libFuzzer then spends half its time
 # rescheduling them. Their inputs are structured already (fuzz_input.hpp), so edge coverage suffices.

@@ -3,7 +3,8 @@
 /// for bad input. On success: the reader invariants hold, the record count is the one the header
 /// declares (found here by an independent scan of the header) and, for ascii data, the number of
 /// non-blank data lines; and the cloud survives a round trip through a binary PCD with another
-/// field order, padding and a different intensity type, and through an ascii PCD.
+/// field order, padding and a different intensity type, through a binary_compressed PCD (literal
+/// LZF runs written here, padding stored) and through an ascii PCD.
 
 #include <cmath>
 #include <cstddef>
@@ -97,6 +98,58 @@ void append_f32(std::string& s, float v) {
   s.append(b, 4);
 }
 
+/// `raw` as LZF literal runs of up to 32 bytes: the simplest valid stream, written independently
+/// of the reader's decompressor.
+std::string lzf_literals(const std::string& raw) {
+  std::string out;
+  for (std::size_t i = 0; i < raw.size(); i += 32) {
+    const std::size_t run = raw.size() - i < 32 ? raw.size() - i : 32;
+    out += static_cast<char>(run - 1);
+    out.append(raw, i, run);
+  }
+  return out;
+}
+
+void append_u32(std::string& s, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) s += static_cast<char>((v >> (8 * k)) & 0xff);
+}
+
+/// Round trip through DATA binary_compressed: fields z, _ (3 padding bytes, stored), x, intensity,
+/// y one after another. x, y, z must come back bit for bit, intensity as a value.
+void check_compressed_round_trip(const offroad::PointCloudRead& r, const std::string& counts) {
+  const std::size_t n = r.cloud.size();
+  const float* p = r.cloud.data();
+  std::string soa;
+  for (const int k : {2, -1, 0, 3, 1}) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (k < 0) {
+        soa.append("\x01\x02\x03", 3);
+      } else {
+        append_f32(soa, p[4 * i + static_cast<std::size_t>(k)]);
+      }
+    }
+  }
+  const std::string lzf = lzf_literals(soa);
+  std::string file = "FIELDS z _ x intensity y\nSIZE 4 1 4 4 4\nTYPE F U F F F\nCOUNT 1 3 1 1 1\n" + counts +
+                     "DATA binary_compressed\n";
+  append_u32(file, static_cast<std::uint32_t>(lzf.size()));
+  append_u32(file, static_cast<std::uint32_t>(soa.size()));
+  file += lzf;
+  offroad::PointCloudRead c;
+  try {
+    c = offroad::parse_pcd(file.data(), file.size(), "roundtrip.pcd");
+  } catch (const offroad::ParseError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    OFFROAD_FUZZ_CHECK(false, "binary_compressed round trip rejected");
+  }
+  OFFROAD_FUZZ_CHECK(c.cloud.size() == n && c.stats.records == n, "binary_compressed round trip changed the count");
+  for (std::size_t i = 0; i < 4 * n; ++i) {
+    const bool ok = i % 4 == 3 ? offroad_fuzz::same_value(c.cloud.data()[i], p[i])
+                               : offroad_fuzz::same_bits(c.cloud.data()[i], p[i]);
+    OFFROAD_FUZZ_CHECK(ok, "binary_compressed round trip changed a value");
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -110,7 +163,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   offroad_fuzz::check_cloud_invariants(r);
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   const HeaderFacts h = scan_header(text);
-  OFFROAD_FUZZ_CHECK(h.kind == "ascii" || h.kind == "binary", "accepted without DATA ascii/binary");
+  OFFROAD_FUZZ_CHECK(h.kind == "ascii" || h.kind == "binary" || h.kind == "binary_compressed",
+                     "accepted without DATA ascii/binary/binary_compressed");
   const long long declared = h.points >= 0 ? h.points : h.width * h.height;
   OFFROAD_FUZZ_CHECK(h.points < 0 || h.width < 0 || h.points == h.width * h.height, "POINTS != WIDTH * HEIGHT");
   OFFROAD_FUZZ_CHECK(declared >= 0 && r.stats.records == static_cast<std::size_t>(declared),
@@ -152,6 +206,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                                : offroad_fuzz::same_bits(b.cloud.data()[i], p[i]);
     OFFROAD_FUZZ_CHECK(ok, "binary round trip changed a value");
   }
+
+  check_compressed_round_trip(r, counts);
 
   // Ascii round trip: %.9g gives every float back exactly (and inf / nan as words).
   std::string ascii = "FIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\n" + counts + "DATA ascii\n";

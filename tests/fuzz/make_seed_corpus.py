@@ -35,6 +35,50 @@ def pcd_header(fields, sizes, types, n, kind, counts=None, extra=""):
     return h.encode()
 
 
+def lzf_literals(data):
+    """LZF literal runs (control byte = run length - 1, at most 32 bytes a run)."""
+    out = b""
+    for i in range(0, len(data), 32):
+        run = data[i:i + 32]
+        out += bytes([len(run) - 1]) + run
+    return out
+
+
+def lzf_reference(length, distance):
+    """An LZF back reference: copy `length` (3..264) bytes from `distance` (1..8192) back."""
+    code, d = length - 2, distance - 1
+    if code < 7:
+        return bytes([code << 5 | d >> 8, d & 0xff])
+    return bytes([7 << 5 | d >> 8, code - 7, d & 0xff])
+
+
+def compressed_body(stream, uncompressed_size):
+    return struct.pack("<II", len(stream), uncompressed_size) + stream
+
+
+def pcd_compressed():
+    xyzi = ["x", "y", "z", "intensity"]
+    # 3 points as blocks x x x, y y y, z z z, i i i: literal runs only.
+    soa = f32(1, -2, 0.5, 3, 4, 5, 0, 7, 8, 9, float("nan"), 2)
+    # 4 points of x = 1, y = 2, z = 3 (float32): one literal value, then an overlapping copy.
+    runs = b"".join(lzf_literals(f32(v)) + lzf_reference(12, 4) for v in (1, 2, 3))
+    padded = f32(1, 2) + b"\xaa" * 6 + f32(3, 4, 5, 6)  # x, _ (U1 COUNT 3, stored), y, z of 2 points
+    return {
+        "compressed_xyzi.pcd": pcd_header(xyzi, [4] * 4, "FFFF", 3, "binary_compressed")
+        + compressed_body(lzf_literals(soa), len(soa)),
+        "compressed_runs.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 4, "binary_compressed")
+        + compressed_body(runs, 48),
+        "compressed_padding_stored.pcd": pcd_header(["x", "_", "y", "z"], [4, 1, 4, 4], "FUFF", 2,
+                                                    "binary_compressed", counts=[1, 3, 1, 1])
+        + compressed_body(lzf_literals(padded), len(padded)),
+        "compressed_empty.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 0, "binary_compressed")
+        + compressed_body(b"", 0),
+        "bad_compressed_reference_before_start.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 1,
+                                                                "binary_compressed")
+        + compressed_body(lzf_literals(f32(1)) + lzf_reference(8, 5), 12),
+    }
+
+
 def pcd():
     xyzi = ["x", "y", "z", "intensity"]
     out = {
@@ -55,6 +99,7 @@ def pcd():
         "bad_truncated_binary.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 2, "binary") + f32(1, 2, 3, 4),
         "bad_too_many_ascii.pcd": pcd_header(["x", "y", "z"], [4] * 3, "FFF", 1, "ascii") + b"1 2 3\n4 5 6\n",
     }
+    out.update(pcd_compressed())
     return out
 
 
@@ -263,11 +308,57 @@ def arc_segment_sampler():
     }
 
 
+def pc2_input(fields, height, width, point_step, data, big=False, row_slack=0, size_slack=0):
+    """Bytes in the order fuzz_point_cloud2_view.cpp reads them; fields are (name index into
+    x y z intensity ring t '' X, offset, datatype, count)."""
+    out = bytes([1 if big else 0, height, width, point_step, row_slack + 4, size_slack + 8, len(fields)])
+    for name, offset, datatype, count in fields:
+        out += bytes([name, offset, datatype, count])
+    return out + data
+
+
+def point_cloud2_view():
+    velodyne = [(0, 0, 7, 1), (1, 4, 7, 1), (2, 8, 7, 1), (3, 12, 7, 1), (4, 16, 4, 1), (5, 18, 7, 1)]
+    ouster = [(0, 0, 7, 1), (1, 4, 7, 1), (2, 8, 7, 1), (3, 16, 7, 1), (5, 20, 6, 1), (4, 26, 4, 1)]
+    nan = float("nan")
+
+    def vel_points(points, big=False):
+        e = ">" if big else "<"
+        return b"".join(struct.pack(e + "ffffHf", x, y, z, i, 7, 0.5) for x, y, z, i in points)
+
+    def ouster_points(points):
+        return b"".join(struct.pack("<ffff" + "f" + "I" + "2xH" + "20x", x, y, z, 0, i, 2, 5) for x, y, z, i in points)
+
+    two = [(1.5, -2.0, 0.25, 7.0), (10.0, 3.0, -1.0, 1.0)]
+    mixed = [(0, 0, 3, 1), (1, 2, 8, 1), (2, 10, 2, 1), (5, 11, 1, 1)]
+    return {
+        "velodyne_driver_2.bin": pc2_input(velodyne, 1, 2, 22, vel_points(two)),
+        "velodyne_driver_big_endian.bin": pc2_input(velodyne, 1, 2, 22, vel_points(two, True), big=True),
+        "ouster_organised_2x3_nan.bin": pc2_input(ouster, 2, 3, 48,
+                                                  ouster_points(two + [(nan, nan, nan, 0)] * 3 + [(0, 0, 0, 0)])),
+        "organised_row_padding.bin": pc2_input(velodyne, 2, 1, 22, vel_points(two[:1]) + b"\0" * 4
+                                               + vel_points(two[1:]) + b"\0" * 4, row_slack=4),
+        "mixed_types.bin": pc2_input(mixed, 1, 2, 12, struct.pack(">hdBb", -100, -0.5, 200, 3) * 2, big=True),
+        "empty_cloud.bin": pc2_input(velodyne, 1, 0, 22, b""),
+        "bad_past_point_step.bin": pc2_input(velodyne[:5] + [(5, 19, 7, 1)], 1, 2, 22, vel_points(two)),
+        "bad_short_data.bin": pc2_input(velodyne, 1, 2, 22, vel_points(two)[:-1], size_slack=-1),
+        "bad_row_step.bin": pc2_input(velodyne, 1, 2, 22, vel_points(two)[:-1], row_slack=-1),
+        "bad_missing_z.bin": pc2_input(velodyne[:2] + velodyne[3:], 1, 2, 22, vel_points(two)),
+        "bad_overlap.bin": pc2_input(velodyne[:3] + [(3, 10, 7, 1)] + velodyne[4:], 1, 2, 22, vel_points(two)),
+        "bad_unknown_datatype.bin": pc2_input(velodyne[:4] + [(4, 16, 9, 1)] + velodyne[5:], 1, 2, 22, vel_points(two)),
+        "bad_count_zero.bin": pc2_input(velodyne[:3] + [(3, 12, 7, 0)] + velodyne[4:], 1, 2, 22, vel_points(two)),
+        "bad_x_count_two.bin": pc2_input([(0, 0, 7, 2)] + velodyne[2:], 1, 2, 22, vel_points(two)),
+        "bad_duplicate_name.bin": pc2_input(velodyne[:4] + [(3, 16, 4, 1)] + velodyne[5:], 1, 2, 22, vel_points(two)),
+        "bad_width_zero_with_data.bin": pc2_input(velodyne, 1, 0, 22, b"", size_slack=5),
+    }
+
+
 def main():
     for target, files in (("kitti_reader", kitti()), ("pcd_reader", pcd()), ("npy_reader", npys()),
                           ("esri_ascii_reader", esri()), ("movingai", movingai()),
                           ("astar_grid", astar()), ("terrain_mapper", terrain()), ("planar_fusion", planar_fusion()),
-                          ("arc_segment_sampler", arc_segment_sampler())):
+                          ("arc_segment_sampler", arc_segment_sampler()),
+                          ("point_cloud2_view", point_cloud2_view())):
         folder = os.path.join(HERE, "corpus", target)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):

@@ -1,1 +1,1 @@
-offroad_add_test(mapping test_point_access.cpp test_scan_rasterizer.cpp test_terrain_mapper.cpp test_body_filter.cpp)
+offroad_add_test(mapping test_point_access.cpp test_scan_rasterizer.cpp test_terrain_mapper.cpp test_body_filter.cpp test_point_cloud2_view.cpp)

@@ -4,6 +4,7 @@
 /// `f(float x, float y, float z)` for every point of any of the layouts robots hand around.
 ///
 /// Dispatch rule (first match wins):
+/// 0. A `PointCloud2View` (core/point_cloud2_view.hpp): its x, y, z fields, row by row.
 /// 1. An Eigen dense object (a Matrix, an Array, an `Eigen::Map` over raw floats or doubles, a
 ///    block):
 ///    a. compile-time column count 3 or 4  -> one point per ROW (N x 3, N x 4; e.g. KITTI .bin as
@@ -25,6 +26,7 @@
 #include <utility>
 
 #include "offroad/core/assert.hpp"
+#include "offroad/core/point_cloud2_view.hpp"
 
 namespace offroad {
 
@@ -72,7 +74,9 @@ inline constexpr bool kEigenPointsAreRows = detail::eigen_points_are_rows<Derive
 /// Number of points in `points` (any layout accepted by for_each_point).
 template <typename Points>
 std::size_t point_count(const Points& points) {
-  if constexpr (detail::kIsEigenDense<Points>) {
+  if constexpr (std::is_same_v<Points, PointCloud2View>) {
+    return points.size();
+  } else if constexpr (detail::kIsEigenDense<Points>) {
     return static_cast<std::size_t>(kEigenPointsAreRows<Points> ? points.rows() : points.cols());
   } else {
     static_assert(detail::IsRange<Points>::value, "offroad: a point cloud must be an Eigen object or a range");
@@ -83,7 +87,9 @@ std::size_t point_count(const Points& points) {
 /// Calls `f(x, y, z)` (floats) for every point, in order, without copying the cloud.
 template <typename Points, typename F>
 void for_each_point(const Points& points, F&& f) {
-  if constexpr (detail::kIsEigenDense<Points>) {
+  if constexpr (std::is_same_v<Points, PointCloud2View>) {
+    points.for_each_xyz(f);
+  } else if constexpr (detail::kIsEigenDense<Points>) {
     if constexpr (kEigenPointsAreRows<Points>) {
       OFFROAD_ASSERT(points.cols() >= 3, "a point per row needs at least 3 columns");
       const Eigen::Index n = points.rows();

@@ -1,13 +1,14 @@
 #pragma once
 /// \file
-/// Reader for PCL's PCD point cloud files (version 0.7, tolerant of 0.5/0.6 headers): DATA ascii
-/// and binary; x, y, z in float32 or float64 in any field order, an optional `intensity` field of
-/// any numeric type, every other field skipped. DATA binary_compressed is rejected.
+/// Reader for PCL's PCD point cloud files (version 0.7, tolerant of 0.5/0.6 headers): DATA ascii,
+/// binary and binary_compressed (LZF, as PCL writes it); x, y, z in float32 or float64 in any field
+/// order, an optional `intensity` field of any numeric type, every other field skipped.
 
 #include <cstddef>
 #include <string>
 
 #include "offroad/core/error.hpp"
+#include "offroad/io/detail/pcd_compressed.hpp"
 #include "offroad/io/detail/pcd_data.hpp"
 #include "offroad/io/detail/pcd_header.hpp"
 #include "offroad/io/file_bytes.hpp"
@@ -24,13 +25,19 @@ namespace offroad {
 /// data) for: an empty buffer, a header without DATA, unknown or repeated keywords, FIELDS /
 /// SIZE / TYPE / COUNT that disagree, missing or non-float x/y/z, WIDTH * HEIGHT != POINTS,
 /// bad numbers, lines with the wrong number of values, too few or too many points, truncated
-/// binary data, and DATA binary_compressed (unsupported). Never reads outside [data, data + size).
+/// binary data; for binary_compressed, a cut size header, a compressed size beyond the file, an
+/// uncompressed size other than POINTS x the point size, and corrupt LZF (truncated, a back
+/// reference before the start, output past the declared size, output short of it). Bytes after
+/// the binary records or the compressed block are ignored. Never reads outside [data, data + size).
 inline PointCloudRead parse_pcd(const void* data, std::size_t size, const std::string& name = "<memory>") {
   if (size == 0) throw ParseError(name, 0, "empty file: no PCD header");
   detail::LineScanner scanner(static_cast<const char*>(data), size);
   detail::PcdHeader header = detail::read_pcd_header(scanner, name);
   const detail::PcdLayout layout = detail::pcd_layout(header, name);
   if (header.data_kind == "binary") return detail::read_pcd_binary(data, size, scanner.offset(), layout, name);
+  if (header.data_kind == "binary_compressed") {
+    return detail::read_pcd_binary_compressed(data, size, scanner.offset(), layout, name);
+  }
   return detail::read_pcd_ascii(scanner, size, scanner.offset(), layout, name);
 }
 

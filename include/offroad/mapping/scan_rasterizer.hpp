@@ -11,18 +11,26 @@
 ///
 /// Points are binned in chunks of kChunk by the loops of mapping/detail/scan_rasterizer_kernels.hpp
 /// (two branch-free passes the compiler vectorizes, then a scalar max / min update), in the widest
-/// build the CPU runs (core/simd_dispatch.hpp).
+/// build the CPU runs (core/simd_dispatch.hpp). Packed float Eigen clouds (KITTI-style maps) are
+/// read in place; every other layout is gathered into the chunk buffers first (PointCloud2Views
+/// with native FLOAT32 x, y, z by a transposing copy, detail::gather_xyz_float32).
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "offroad/core/error.hpp"
 #include "offroad/core/math.hpp"
 #include "offroad/core/point_access.hpp"
+#include "offroad/core/point_cloud2_view.hpp"
 #include "offroad/core/simd_dispatch.hpp"
 #include "offroad/grid/grid_index.hpp"
 #include "offroad/grid/scan_layers.hpp"
@@ -95,6 +103,40 @@ constexpr int packed_point_stride() {
   return 0;
 }
 
+/// Copies x, y, z of `count` points `step` bytes apart to x[0, count), y, z: point i's floats are
+/// at src + i step, + 4, + 8 (host byte order, any alignment). The first `wide` points may be
+/// read 16 bytes at a time (the caller guarantees those bytes exist); the rest 12 bytes. Only bits
+/// are moved (loads, shuffles, stores): NaN payloads and signed zeros arrive unchanged.
+inline void gather_xyz_float32(const std::uint8_t* src, std::size_t step, std::size_t count, std::size_t wide, float* x,
+                               float* y, float* z) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  // Four points (x y z w) transposed to x0..x3, y0..y3, z0..z3: 4 loads, 6 shuffles, 3 stores.
+  for (; i + 4 <= wide; i += 4) {
+    const std::uint8_t* p = src + i * step;
+    const __m128 a = _mm_loadu_ps(reinterpret_cast<const float*>(p));
+    const __m128 b = _mm_loadu_ps(reinterpret_cast<const float*>(p + step));
+    const __m128 c = _mm_loadu_ps(reinterpret_cast<const float*>(p + 2 * step));
+    const __m128 d = _mm_loadu_ps(reinterpret_cast<const float*>(p + 3 * step));
+    const __m128 ab_xy = _mm_unpacklo_ps(a, b);
+    const __m128 ab_zw = _mm_unpackhi_ps(a, b);
+    const __m128 cd_xy = _mm_unpacklo_ps(c, d);
+    const __m128 cd_zw = _mm_unpackhi_ps(c, d);
+    _mm_storeu_ps(x + i, _mm_movelh_ps(ab_xy, cd_xy));
+    _mm_storeu_ps(y + i, _mm_movehl_ps(cd_xy, ab_xy));
+    _mm_storeu_ps(z + i, _mm_movelh_ps(ab_zw, cd_zw));
+  }
+#else
+  static_cast<void>(wide);
+#endif
+  for (; i < count; ++i) {
+    const std::uint8_t* p = src + i * step;
+    std::memcpy(x + i, p, sizeof(float));
+    std::memcpy(y + i, p + 4, sizeof(float));
+    std::memcpy(z + i, p + 8, sizeof(float));
+  }
+}
+
 }  // namespace detail
 
 /// Algorithm 1 over any point range (see core/point_access.hpp for the accepted layouts).
@@ -139,18 +181,10 @@ class ScanRasterizer {
         const int n = static_cast<int>(std::min<std::size_t>(kChunk, count - first));
         process_chunk<kStride>(base + first * kStride, n, out, stats);
       }
+    } else if constexpr (std::is_same_v<Points, PointCloud2View>) {
+      rasterize_view(points, out, stats);
     } else {
-      int k = 0;
-      for_each_point(points, [&](float x, float y, float z) {
-        chunk_.x[static_cast<std::size_t>(k)] = x;
-        chunk_.y[static_cast<std::size_t>(k)] = y;
-        chunk_.z[static_cast<std::size_t>(k)] = z;
-        if (++k == kChunk) {
-          process_chunk<0>(nullptr, kChunk, out, stats);
-          k = 0;
-        }
-      });
-      if (k > 0) process_chunk<0>(nullptr, k, out, stats);
+      gather_and_process(points, out, stats);
     }
     stats.points_rejected = stats.points_in - stats.points_used;
     stats.points_outside_roi = stats.points_rejected - stats.points_invalid;
@@ -208,6 +242,57 @@ class ScanRasterizer {
     const int half = out.roi().size / 2;
     frame_.radius_inside_square = radius_m * frame_.inv_res + 4.0 < static_cast<double>(half) &&
                                   radius_m * frame_.inv_res + 4.0 < static_cast<double>(out.roi().size - half);
+  }
+
+  // Every layout without a packed-float path: the points are gathered into the chunk buffers.
+  template <typename Points>
+  void gather_and_process(const Points& points, ScanLayers& out, ScanStats& stats) {
+    int k = 0;
+    for_each_point(points, [&](float x, float y, float z) {
+      chunk_.x[static_cast<std::size_t>(k)] = x;
+      chunk_.y[static_cast<std::size_t>(k)] = y;
+      chunk_.z[static_cast<std::size_t>(k)] = z;
+      if (++k == kChunk) {
+        process_chunk<0>(nullptr, kChunk, out, stats);
+        k = 0;
+      }
+    });
+    if (k > 0) process_chunk<0>(nullptr, k, out, stats);
+  }
+
+  // A PointCloud2View with native FLOAT32 x, y, z at o, o + 4, o + 8 (every common driver's
+  // layout, at any point_step and alignment) is copied row by row straight into the chunk buffers
+  // by detail::gather_xyz_float32; any other view goes through its generic decode. Both hand the
+  // kernel the message's float bits unchanged, so the layers are those of the .bin path.
+  void rasterize_view(const PointCloud2View& view, ScanLayers& out, ScanStats& stats) {
+    if (!view.xyz_packed_float32()) {
+      gather_and_process(view, out, stats);
+      return;
+    }
+    const std::size_t step = view.point_step();
+    const std::size_t offset = view.x_offset();
+    const std::size_t width = view.width();
+    // Point i's 16-byte read [i step + o, i step + o + 16) stays inside its row's row_step bytes
+    // (all in the data, by the view's validation) when i < wide.
+    const std::size_t row_step = view.row_step();
+    const std::size_t wide = row_step < offset + 16 ? 0 : std::min(width, (row_step - offset - 16) / step + 1);
+    std::size_t k = 0;
+    for (std::uint32_t r = 0; r < view.height(); ++r) {
+      const std::uint8_t* row = view.data() + static_cast<std::size_t>(r) * row_step + offset;
+      for (std::size_t i = 0; i < width;) {
+        const std::size_t n = std::min(width - i, static_cast<std::size_t>(kChunk) - k);
+        const std::size_t n_wide = wide > i ? std::min(n, wide - i) : 0;
+        detail::gather_xyz_float32(row + i * step, step, n, n_wide, chunk_.x.data() + k, chunk_.y.data() + k,
+                                   chunk_.z.data() + k);
+        i += n;
+        k += n;
+        if (k == static_cast<std::size_t>(kChunk)) {
+          process_chunk<0>(nullptr, kChunk, out, stats);
+          k = 0;
+        }
+      }
+    }
+    if (k > 0) process_chunk<0>(nullptr, static_cast<int>(k), out, stats);
   }
 
   // One chunk of points (at src with stride kStride, or gathered in chunk_ when kStride is 0) in

@@ -37,7 +37,7 @@ struct PcdHeader {
   std::vector<PcdField> fields;
   std::vector<std::string_view> size_tokens, type_tokens, count_tokens;
   std::int64_t width = -1, height = 1, points = -1;  // -1 = not given
-  std::string_view data_kind;                        // "ascii" or "binary" once DATA is read
+  std::string_view data_kind;                        // "ascii", "binary" or "binary_compressed" once DATA is read
 };
 
 /// The role of a field in a point: x, y, z, intensity.
@@ -121,13 +121,8 @@ inline void read_pcd_viewpoint(const PcdHeaderLine& line) {
 inline std::string_view read_pcd_data_kind(const PcdHeaderLine& line) {
   line.want_values(1);
   const std::string_view kind = line.tokens[1];
-  if (kind == "ascii" || kind == "binary") return kind;
-  if (kind == "binary_compressed") {
-    throw line.fail(
-        "DATA binary_compressed is not supported; convert the file to binary or ascii first "
-        "(e.g. pcl_convert_pcd_ascii_binary IN OUT 1)");
-  }
-  throw line.fail("unknown DATA kind " + quoted(kind) + " (expected ascii or binary)");
+  if (kind == "ascii" || kind == "binary" || kind == "binary_compressed") return kind;
+  throw line.fail("unknown DATA kind " + quoted(kind) + " (expected ascii, binary or binary_compressed)");
 }
 
 /// Applies one keyword line to `h`. Keywords are case-insensitive; COLUMNS is FIELDS' old name.
