@@ -2,11 +2,16 @@
 // cells there are.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/inflation.hpp"
+#include "offroad/costmap/ros_export.hpp"
 
 namespace {
 
@@ -94,5 +99,79 @@ void BM_CostMapUpdate(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CostMapUpdate)->Name("CostMap/update/512/r:1m")->Unit(benchmark::kMillisecond);
+
+// The ROS export of a published 512 x 512 cost map with its layers (docs/costmap.md, "Export to
+// Nav2 and nav_msgs/OccupancyGrid"), laid out like TerrainMapper's: a disk of 25 m radius of known
+// terrain (2 % steps above the lethal height, so 254 and 253 both occur) in unknown cells.
+struct ExportScene {
+  offroad::GridArray<float> h, c, s, step;
+  offroad::GridArray<std::uint8_t> obstacle;
+  offroad::GridGeometry g = offroad::GridGeometry::centred_on(10.3, -4.1, kN, kRes);
+  offroad::CostMap<> map;
+  offroad::CostLayers layers;
+
+  ExportScene() : map(params(), kN, kN) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    h.setConstant(kN, kN, nan);
+    s.setConstant(kN, kN, nan);
+    step.setConstant(kN, kN, nan);
+    c.setZero(kN, kN);
+    obstacle.setZero(kN, kN);
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> uni(0.0f, 1.0f);
+    for (int iy = 0; iy < kN; ++iy) {
+      for (int ix = 0; ix < kN; ++ix) {
+        if ((ix - kN / 2) * (ix - kN / 2) + (iy - kN / 2) * (iy - kN / 2) > 125 * 125) continue;
+        h(iy, ix) = uni(rng);
+        c(iy, ix) = uni(rng);
+        s(iy, ix) = 0.3f * uni(rng);
+        step(iy, ix) = uni(rng) < 0.02f ? 1.5f : 0.1f * uni(rng);
+      }
+    }
+    layers.height = offroad::GridView<const float>(h, g);
+    layers.certainty = offroad::GridView<const float>(c, g);
+    layers.slope = offroad::GridView<const float>(s, g);
+    layers.step_height = offroad::GridView<const float>(step, g);
+    layers.obstacle = offroad::GridView<const std::uint8_t>(obstacle, g);
+    map.update(layers);
+  }
+  static offroad::CostMapParams params() {
+    offroad::CostMapParams p;
+    p.inflation.resolution_m = kRes;
+    p.inflation.robot_radius_m = 0.6;
+    return p;
+  }
+};
+
+void BM_ExportNav2(benchmark::State& state) {
+  const ExportScene scene;
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(kN) * kN);
+  const offroad::Nav2CostMapping mapping;
+  for (auto _ : state) {
+    auto g = offroad::export_nav2_costmap(scene.map.view(), scene.layers, scene.map.cost_function(), mapping,
+                                          out.data(), out.size());
+    benchmark::DoNotOptimize(g);
+    benchmark::ClobberMemory();
+  }
+  state.counters["lethal"] = static_cast<double>(std::count(out.begin(), out.end(), std::uint8_t{254}));
+  state.counters["inscribed"] = static_cast<double>(std::count(out.begin(), out.end(), std::uint8_t{253}));
+  state.counters["unknown"] = static_cast<double>(std::count(out.begin(), out.end(), std::uint8_t{255}));
+  state.SetItemsProcessed(state.iterations() * kN * kN);
+}
+BENCHMARK(BM_ExportNav2)->Name("Export/nav2_costmap/512")->Unit(benchmark::kMillisecond);
+
+void BM_ExportOccupancy(benchmark::State& state) {
+  const ExportScene scene;
+  std::vector<std::int8_t> out(static_cast<std::size_t>(kN) * kN);
+  const offroad::Nav2CostMapping mapping;
+  for (auto _ : state) {
+    auto g = offroad::export_occupancy_grid(scene.map.view(), scene.layers, scene.map.cost_function(), mapping,
+                                            out.data(), out.size());
+    benchmark::DoNotOptimize(g);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * kN * kN);
+}
+BENCHMARK(BM_ExportOccupancy)->Name("Export/occupancy_grid/512")->Unit(benchmark::kMillisecond);
 
 }  // namespace

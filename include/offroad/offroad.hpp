@@ -29,6 +29,7 @@
 #include "offroad/costmap/cost_map.hpp"
 #include "offroad/costmap/default_cost.hpp"
 #include "offroad/costmap/inflation.hpp"
+#include "offroad/costmap/ros_export.hpp"
 #include "offroad/costmap/slope_limited_cost.hpp"
 #include "offroad/estimation/ekf.hpp"
 #include "offroad/estimation/odometry_frame.hpp"
