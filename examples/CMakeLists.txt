@@ -24,6 +24,8 @@ if(OFFROAD_BUILD_TESTS)
   include(GoogleTest)
   offroad_add_test(examples_common common/test_figure.cpp)
   target_link_libraries(offroad_test_examples_common PRIVATE offroad_examples_common)
+  # The ROS 2 node's logic (examples/ros2, docs/ros2.md) driven with message-shaped structs.
+  target_sources(offroad_test_examples_common PRIVATE tests/test_ros2_node.cpp)
 endif()
 
 # offroad_scan2map: one scan file in, map layers out (.npy + PNG previews).
