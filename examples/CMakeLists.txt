@@ -71,10 +71,13 @@ if(OFFROAD_BUILD_TESTS AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|Mi
 endif()
 
 # offroad_replay: a recorded lidar drive (scans + poses) through the Warthog preset, open loop,
-# scored against what really happened (docs/real_data.md). Only replay_run.cpp includes the
-# pipeline; the other parts stay light to compile.
+# scored against what really happened (docs/real_data.md). Every part includes the preset's
+# parameters, and with them the pipeline's headers: a unity build (as CI's) compiles them once.
 add_executable(offroad_replay replay/replay_main.cpp replay/replay_input.cpp replay/replay_run.cpp
                               replay/replay_figures.cpp)
+if(OFFROAD_UNITY_BUILD)
+  set_target_properties(offroad_replay PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 target_link_libraries(offroad_replay PRIVATE offroad_examples_common offroad_warnings)
 # Its tests replay a real 16-scan sequence twice: like the run-heavy test executables, the tool
 # takes OFFROAD_SLOW_TEST_OPTIONS (tests/CMakeLists.txt; -O1 in CI's sanitizer build).
