@@ -8,11 +8,13 @@ target_compile_definitions(offroad_test_support INTERFACE "OFFROAD_DATA_DIR_DEFA
 target_link_libraries(offroad_test_support INTERFACE offroad::offroad offroad_warnings GTest::gtest GTest::gtest_main)
 
 # Test executables whose run, not their compile, dominates an unoptimised build (measured under
-# clang ASan+UBSan: offroad_test_planning runs 90 s at -O0, 8 s at -O1, and compiles in 20 s at
-# -O0, 65 s at -O1; offroad_test_pipeline_loop and offroad_test_io cost as much or more in all at
-# -O1). CI's ASan build passes -DOFFROAD_SLOW_TEST_OPTIONS=-O1; empty (nothing added) by default.
+# clang ASan+UBSan, user CPU seconds: offroad_test_planning runs 90 s at -O0, 8 s at -O1, and
+# compiles in 20 s at -O0, 65 s at -O1; offroad_test_sim runs 187 s / 16 s, compiles 21 s / 43 s;
+# offroad_test_evaluation and offroad_test_grid run 76 s and 54 s at -O0 and compile 21 -> 51 s
+# and 7 -> 18 s; offroad_test_pipeline_loop, io, control and estimation cost as much or more in
+# all at -O1). CI's ASan build passes -DOFFROAD_SLOW_TEST_OPTIONS=-O1; empty by default.
 set(OFFROAD_SLOW_TEST_OPTIONS "" CACHE STRING "Extra compile options of the run-heavy test executables")
-set(OFFROAD_SLOW_TESTS planning)
+set(OFFROAD_SLOW_TESTS planning sim evaluation grid)
 
 # Test executables left out of OFFROAD_UNITY_BUILD: their sources share little, and g++ -O3 takes
 # longer over the one big file than over the separate ones (offroad_test_control: 224 s of CPU
