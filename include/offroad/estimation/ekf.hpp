@@ -29,6 +29,7 @@
 /// inverted; the covariance update is Joseph's form, which stays symmetric positive semi-definite
 /// for any gain, and P is re-symmetrised after every step so rounding cannot accumulate asymmetry.
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
@@ -405,8 +406,10 @@ class EKF {
     const Scalar scale = P.cwiseAbs().maxCoeff();
     if (!(scale > Scalar(0))) return scale == Scalar(0);
     const Scalar tolerance = Scalar(1e-9) * std::max(Scalar(1), prior_scale / scale);
-    Covariance shifted = P / scale + tolerance * Covariance::Identity();
-    return detail::cholesky_in_place(shifted);
+    // Eigen's LLT, not core/small_cholesky.hpp: at size 5 the two round differently, and this
+    // decision must stay the one the fuzz oracle and earlier releases make at the margin.
+    const Eigen::LLT<Covariance> llt(P / scale + tolerance * Covariance::Identity());
+    return llt.info() == Eigen::Success;
   }
 
   void condition_covariance(Covariance& P) const {
