@@ -497,6 +497,24 @@ TEST(PointCloud2View, EmptyCloudsAndInPlaceReading) {
   int calls = 0;
   offroad::for_each_point(empty, [&](float, float, float) { ++calls; });
   EXPECT_EQ(calls, 0);
+  // Rows of no points over no data (a null pointer, as an empty std::vector may give): nothing
+  // is read and no pointer is offset (UBSan, in CI's sanitizer build, checks the latter).
+  offroad::PointCloud2Layout rows_of_nothing;
+  rows_of_nothing.height = 3;
+  rows_of_nothing.width = 0;
+  rows_of_nothing.point_step = 22;
+  rows_of_nothing.row_step = 44;
+  rows_of_nothing.fields = m.fields;
+  const PointCloud2View no_points(nullptr, 0, rows_of_nothing);
+  EXPECT_EQ(no_points.size(), 0u);
+  EXPECT_EQ(no_points.height(), 0u);
+  offroad::for_each_point(no_points, [&](float, float, float) { ++calls; });
+  EXPECT_EQ(calls, 0);
+  offroad::ScanRasterizer rasterizer;
+  offroad::ScanLayers layers{offroad::WrappingGridParams()};
+  const offroad::ScanStats stats = rasterizer.rasterize(no_points, Eigen::Isometry3f::Identity(), layers);
+  EXPECT_EQ(stats.points_in, 0u);
+  EXPECT_EQ(stats.points_used, 0u);
   Pc2Message v = pc2_valid();
   v.data.resize(v.data.size() + 5, 0);
   const PointCloud2View view = PointCloud2View::from_message(v);

@@ -151,7 +151,7 @@ class PointCloud2View {
                            static_cast<bool>(msg.is_bigendian), msg.fields);
   }
 
-  /// Points, width x height, the non-finite ones included.
+  /// Points, width x height, the non-finite ones included. An empty cloud reads as 0 x 0.
   std::size_t size() const { return static_cast<std::size_t>(width_) * height_; }
   std::uint32_t width() const { return width_; }
   std::uint32_t height() const { return height_; }
@@ -196,6 +196,9 @@ class PointCloud2View {
         swap_(is_bigendian != detail::kHostIsBigEndian) {
     validate_geometry(size_bytes);
     validate_fields(fields);
+    // An empty cloud (width or height 0) has no rows: every loop over rows and points then does
+    // nothing, and no code offsets its data pointer (null for an empty message) by a row step.
+    if (size() == 0) height_ = width_ = 0;
     packed_float32_ = !swap_ && xyz_[0].datatype == 7 && xyz_[1].datatype == 7 && xyz_[2].datatype == 7 &&
                       xyz_[1].offset == xyz_[0].offset + 4 && xyz_[2].offset == xyz_[0].offset + 8;
   }
