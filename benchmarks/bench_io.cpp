@@ -74,24 +74,32 @@ std::filesystem::path bench_data_dir() {
 }
 
 /// The 16 binary PCD scans of KITTI 00 (124k points of 8 float32 fields each, about 4 MB a file),
-/// held in memory and parsed round-robin, so the number is the parser's, not the disk's.
-void BM_ParsePcdKitti00(benchmark::State& state) {
+/// read into memory; empty (the benchmark skipped) when the shared data is absent.
+std::vector<std::string> kitti00_pcd_files(benchmark::State& state) {
   const std::filesystem::path dir = bench_data_dir() / "sequences" / "kitti00_000000-000015" / "velodyne";
-  std::vector<std::vector<unsigned char>> files;
+  std::vector<std::string> files;
   for (int i = 0; i < 16; ++i) {
     char name[16];
     std::snprintf(name, sizeof name, "%06d.pcd", i);
     const std::filesystem::path path = dir / name;
     if (bench_data_dir().empty() || !std::filesystem::exists(path)) {
       state.SkipWithError("shared data sequences/kitti00_000000-000015/velodyne/*.pcd not found");
-      return;
+      return {};
     }
-    files.push_back(offroad::detail::read_file_bytes(path.string()));
+    const auto raw = offroad::detail::read_file_bytes(path.string());
+    files.emplace_back(raw.begin(), raw.end());
   }
+  return files;
+}
+
+/// Parses `files` round-robin (held in memory, so the number is the parser's, not the disk's);
+/// bytes processed = the files' sizes.
+void parse_pcd_round_robin(benchmark::State& state, const std::vector<std::string>& files) {
+  if (files.empty()) return;
   std::size_t next = 0;
   long bytes = 0;
   for (auto _ : state) {
-    const auto& file = files[next];
+    const std::string& file = files[next];
     auto read = offroad::parse_pcd(file.data(), file.size());
     benchmark::DoNotOptimize(read.cloud.data());
     bytes += static_cast<long>(file.size());
@@ -99,42 +107,25 @@ void BM_ParsePcdKitti00(benchmark::State& state) {
   }
   state.SetBytesProcessed(bytes);
 }
+
+void BM_ParsePcdKitti00(benchmark::State& state) { parse_pcd_round_robin(state, kitti00_pcd_files(state)); }
 BENCHMARK(BM_ParsePcdKitti00)->Name("IoParse/pcd_kitti00")->Unit(benchmark::kMicrosecond);
 
 /// The same 16 KITTI 00 scans rewritten as DATA binary_compressed (fields one after another, LZF
-/// by the tests' greedy encoder), held in memory and parsed round-robin; bytes = compressed files.
+/// by the tests' greedy encoder); bytes = the compressed files.
 void BM_ParsePcdCompressedKitti00(benchmark::State& state) {
-  const std::filesystem::path dir = bench_data_dir() / "sequences" / "kitti00_000000-000015" / "velodyne";
-  std::vector<std::string> files;
+  std::vector<std::string> files = kitti00_pcd_files(state);
   const std::string data_line = "DATA binary\n";
-  for (int i = 0; i < 16; ++i) {
-    char name[16];
-    std::snprintf(name, sizeof name, "%06d.pcd", i);
-    const std::filesystem::path path = dir / name;
-    if (bench_data_dir().empty() || !std::filesystem::exists(path)) {
-      state.SkipWithError("shared data sequences/kitti00_000000-000015/velodyne/*.pcd not found");
-      return;
-    }
-    const auto raw = offroad::detail::read_file_bytes(path.string());
-    const std::string file(raw.begin(), raw.end());
+  for (std::string& file : files) {
     const std::size_t at = file.find(data_line);
     const std::size_t points = (file.size() - at - data_line.size()) / 32;  // 8 float32 fields
     const std::string soa = offroad::test::pcd_records_to_fields(
         file.substr(at + data_line.size()), points, std::vector<std::size_t>(8, 4), std::vector<bool>(8, true));
     offroad::test::LzfTestCompressor compressor(offroad::test::LzfMode::kGreedy);
-    files.push_back(file.substr(0, at) + "DATA binary_compressed\n" +
-                    offroad::test::pcd_compressed_block(compressor.compress(soa), soa.size()));
+    file = file.substr(0, at) + "DATA binary_compressed\n" +
+           offroad::test::pcd_compressed_block(compressor.compress(soa), soa.size());
   }
-  std::size_t next = 0;
-  long bytes = 0;
-  for (auto _ : state) {
-    const auto& file = files[next];
-    auto read = offroad::parse_pcd(file.data(), file.size());
-    benchmark::DoNotOptimize(read.cloud.data());
-    bytes += static_cast<long>(file.size());
-    next = (next + 1) % files.size();
-  }
-  state.SetBytesProcessed(bytes);
+  parse_pcd_round_robin(state, files);
 }
 BENCHMARK(BM_ParsePcdCompressedKitti00)->Name("IoParse/pcd_compressed_kitti00")->Unit(benchmark::kMicrosecond);
 
