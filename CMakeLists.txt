@@ -20,6 +20,9 @@ option(OFFROAD_BUILD_BENCHMARKS "Build offroad_benchmarks (needs Google Benchmar
 option(OFFROAD_INSTALL "Generate offroad's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_WARNINGS_AS_ERRORS "Treat compiler warnings as errors in offroad's own targets" OFF)
 option(OFFROAD_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+# The Python module (python/, pybind11 + numpy): off by default, so a C++ consumer never needs
+# Python; scripts/test and CI turn it on.
+option(OFFROAD_BUILD_PYTHON "Build the Python extension module offroad (needs pybind11 and numpy)" OFF)
 # CI's time: one translation unit per test executable (gtest, Eigen and the library headers parsed,
 # and their templates instantiated and optimised, once per executable rather than once per file).
 # OFF by default: an edit to one test file then rebuilds only that file.
@@ -76,6 +79,9 @@ endif()
 set(OFFROAD_DATA_DIR "${_offroad_default_data}" CACHE PATH
   "Folder with the shared real data (movingai/, lidar/, terrain/); tests that need it skip when empty")
 
+if(OFFROAD_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(OFFROAD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -1,0 +1,11 @@
+// Part "io" of the Python module (python/CMakeLists.txt).
+
+#include <pybind11/pybind11.h>
+
+#include "numpy_interop.hpp"
+
+namespace offroad::python {
+
+void bind_io(py::module_& m) { static_cast<void>(m); }
+
+}  // namespace offroad::python

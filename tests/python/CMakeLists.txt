@@ -1,0 +1,31 @@
+# The Python module's pytest suite: one ctest entry per test file (ctest runs them in parallel),
+# each against the C++ result on the same input. The C++ side comes from the command-line tools
+# and from small reference programs (pyref_<part>.cpp) that run the same library call in C++ and
+# write what it returned.
+execute_process(COMMAND "${OFFROAD_PYTHON_EXECUTABLE}" -c "import pytest"
+  RESULT_VARIABLE _offroad_pytest_missing OUTPUT_QUIET ERROR_QUIET)
+if(_offroad_pytest_missing)
+  message(FATAL_ERROR "the Python tests need pytest for ${OFFROAD_PYTHON_EXECUTABLE} "
+                      "(Debian: apt install python3-pytest), or configure with -DOFFROAD_BUILD_PYTHON=OFF")
+endif()
+
+set(OFFROAD_PYREF_DIR "${PROJECT_BINARY_DIR}/tests/pyref")
+
+# offroad_add_pyref(<part>): the reference program tests/python/pyref_<part>.cpp.
+function(offroad_add_pyref part)
+  set(target "offroad_pyref_${part}")
+  add_executable(${target} "pyref_${part}.cpp")
+  target_link_libraries(${target} PRIVATE offroad::offroad offroad_warnings)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${OFFROAD_PYREF_DIR}")
+  add_dependencies(offroad_python ${target})
+endfunction()
+
+# offroad_add_pytest(<name> <file.py>)
+function(offroad_add_pytest name file)
+  add_test(NAME "python.${name}"
+    COMMAND "${OFFROAD_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/${file}")
+  set_tests_properties("python.${name}" PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${OFFROAD_PYTHON_PATH};OFFROAD_DATA_DIR=${OFFROAD_DATA_DIR};OFFROAD_BIN_DIR=${PROJECT_BINARY_DIR}/bin;OFFROAD_PYREF_DIR=${OFFROAD_PYREF_DIR};PYTHONDONTWRITEBYTECODE=1")
+endfunction()
+
+offroad_add_pytest(core test_core.py)
