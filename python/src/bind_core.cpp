@@ -5,6 +5,7 @@
 #include "numpy_interop.hpp"
 #include "offroad/core/error.hpp"
 #include "offroad/core/grid_geometry.hpp"
+#include "offroad/core/pose2.hpp"
 
 namespace offroad::python {
 
@@ -61,6 +62,21 @@ void register_errors(py::module_& m) {
 
 void bind_core(py::module_& m) {
   register_errors(m);
+
+  // Pose2d is the only planar pose the bindings take or return (Python floats are doubles).
+  py::class_<Pose2d>(m, "Pose2", "A planar pose: x, y in metres, yaw in radians counter-clockwise from +x.")
+      .def(py::init([](double x, double y, double yaw) { return Pose2d{x, y, yaw}; }), py::arg("x") = 0.0,
+           py::arg("y") = 0.0, py::arg("yaw") = 0.0)
+      .def_readwrite("x", &Pose2d::x)
+      .def_readwrite("y", &Pose2d::y)
+      .def_readwrite("yaw", &Pose2d::yaw)
+      .def("__iter__", [](const Pose2d& p) { return py::iter(py::make_tuple(p.x, p.y, p.yaw)); })
+      .def("__eq__", [](const Pose2d& a, const Pose2d& b) { return a.x == b.x && a.y == b.y && a.yaw == b.yaw; })
+      .def("__repr__", [](const Pose2d& p) {
+        return "Pose2(x=" + py::repr(py::float_(p.x)).cast<std::string>() +
+               ", y=" + py::repr(py::float_(p.y)).cast<std::string>() +
+               ", yaw=" + py::repr(py::float_(p.yaw)).cast<std::string>() + ")";
+      });
 
   py::class_<GridGeometry>(m, "GridGeometry",
                            "Where a dense grid lies: width x height cells of resolution_m, cell (0, 0) being global "

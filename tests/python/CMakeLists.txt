@@ -28,4 +28,13 @@ function(offroad_add_pytest name file)
     "PYTHONPATH=${OFFROAD_PYTHON_PATH};OFFROAD_DATA_DIR=${OFFROAD_DATA_DIR};OFFROAD_BIN_DIR=${PROJECT_BINARY_DIR}/bin;OFFROAD_PYREF_DIR=${OFFROAD_PYREF_DIR};PYTHONDONTWRITEBYTECODE=1")
 endfunction()
 
-offroad_add_pytest(core test_core.py)
+# Each part of the module (python/CMakeLists.txt) has its test_<part>.py, and where its C++ side
+# needs a program, pyref_<part>.cpp; only the parts built are tested.
+foreach(part IN LISTS OFFROAD_PYTHON_PARTS)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/pyref_${part}.cpp")
+    offroad_add_pyref(${part})
+  endif()
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_${part}.py")
+    offroad_add_pytest(${part} "test_${part}.py")
+  endif()
+endforeach()

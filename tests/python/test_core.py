@@ -34,3 +34,11 @@ def test_exception_types_form_the_documented_hierarchy():
     assert issubclass(offroad.ParseError, offroad.Error)
     assert issubclass(offroad.ParseError, ValueError)
     assert issubclass(offroad.Error, RuntimeError)
+
+
+def test_pose2_holds_its_three_numbers():
+    p = offroad.Pose2(1.5, -2.0, 0.25)
+    assert tuple(p) == (1.5, -2.0, 0.25)
+    assert p == offroad.Pose2(x=1.5, y=-2.0, yaw=0.25)
+    p.yaw = -3.0
+    assert p.yaw == -3.0
