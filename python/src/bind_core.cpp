@@ -36,9 +36,9 @@ void raise_with(PyObject* type, const char* message, const py::dict& attributes)
 
 void register_errors(py::module_& m) {
   g_error = new_exception(m, "Error", PyExc_RuntimeError, "Base of every exception offroad raises.");
-  g_invalid_parameter =
-      new_exception(m, "InvalidParameter", py::make_tuple(py::handle(g_error), py::handle(PyExc_ValueError)).release().ptr(),
-                    "A parameter is out of its valid range; .parameter names the field (e.g. 'resolution_m').");
+  g_invalid_parameter = new_exception(
+      m, "InvalidParameter", py::make_tuple(py::handle(g_error), py::handle(PyExc_ValueError)).release().ptr(),
+      "A parameter is out of its valid range; .parameter names the field (e.g. 'resolution_m').");
   g_parse_error =
       new_exception(m, "ParseError", py::make_tuple(py::handle(g_error), py::handle(PyExc_ValueError)).release().ptr(),
                     "A file could not be read or parsed; .file and .line (1-based, 0: no position) say where.");
@@ -65,8 +65,10 @@ void bind_core(py::module_& m) {
 
   // Pose2d is the only planar pose the bindings take or return (Python floats are doubles).
   py::class_<Pose2d>(m, "Pose2", "A planar pose: x, y in metres, yaw in radians counter-clockwise from +x.")
-      .def(py::init([](double x, double y, double yaw) { return Pose2d{x, y, yaw}; }), py::arg("x") = 0.0,
-           py::arg("y") = 0.0, py::arg("yaw") = 0.0)
+      .def(py::init([](double x, double y, double yaw) {
+             return Pose2d{x, y, yaw};
+           }),
+           py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0)
       .def_readwrite("x", &Pose2d::x)
       .def_readwrite("y", &Pose2d::y)
       .def_readwrite("yaw", &Pose2d::yaw)
