@@ -21,7 +21,7 @@ endif()
 
 # The module is the list of its parts: bind_<part>.cpp each registers one layer of the data flow.
 # All parts by default; a shorter list builds a smaller module while one part is being worked on.
-set(OFFROAD_PYTHON_PARTS core io mapping costmap planning estimation pipeline evaluation
+set(OFFROAD_PYTHON_PARTS core io mapping planning estimation pipeline costmap evaluation
   CACHE STRING "Parts of the Python module to build (python/src/bind_<part>.cpp); core is always first")
 set(_offroad_parts_inc "${CMAKE_CURRENT_BINARY_DIR}/generated/bind_parts.inc")
 set(_offroad_parts_text "")

@@ -7,3 +7,4 @@ read-only view of that object's buffer, which its next update changes (copy it t
 
 from ._offroad import *  # noqa: F401,F403  (the compiled module's names are the package's)
 from ._offroad import __version__  # noqa: F401
+from .npz import save_npz, load_npz  # noqa: F401  (every layer with its geometry)

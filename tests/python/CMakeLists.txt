@@ -38,3 +38,17 @@ foreach(part IN LISTS OFFROAD_PYTHON_PARTS)
     offroad_add_pytest(${part} "test_${part}.py")
   endif()
 endforeach()
+
+# Tests across parts, run when every part they use is built.
+function(offroad_add_pytest_needing name file)
+  foreach(part IN LISTS ARGN)
+    if(NOT part IN_LIST OFFROAD_PYTHON_PARTS)
+      return()
+    endif()
+  endforeach()
+  offroad_add_pytest(${name} ${file})
+endfunction()
+# examples/python/ as a user runs them.
+offroad_add_pytest_needing(examples test_examples.py io mapping costmap evaluation)
+# The GIL released around mapping, rasterizing and fusing (planning's is in test_planning.py).
+offroad_add_pytest_needing(gil test_gil.py mapping estimation)
