@@ -16,6 +16,9 @@ endif()
 
 option(OFFROAD_BUILD_TESTS "Build the offroad unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_BUILD_EXAMPLES "Build the offroad examples and command-line tools" ${PROJECT_IS_TOP_LEVEL})
+# CI's sanitizer build: OFF leaves the example programs that no test of the configuration runs
+# (offroad_hello, offroad_compose_your_own; offroad_soak outside optimised builds) out of `all`.
+option(OFFROAD_BUILD_UNTESTED_EXAMPLES "Build the examples that no test runs in this configuration" ON)
 option(OFFROAD_BUILD_BENCHMARKS "Build offroad_benchmarks (needs Google Benchmark)" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_INSTALL "Generate offroad's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(OFFROAD_WARNINGS_AS_ERRORS "Treat compiler warnings as errors in offroad's own targets" OFF)

@@ -290,4 +290,18 @@ void BM_TerrainMapperCycleRellis(benchmark::State& state) {
 }
 BENCHMARK(BM_TerrainMapperCycleRellis)->Name("TerrainMapper/cycle/rellis_vlp32c")->Unit(benchmark::kMillisecond);
 
+/// TerrainMapper/cycle on the KITTI-layout scan file named by the environment's OFFROAD_BENCH_SCAN:
+/// the C++ side of benchmarks/python/bench_update.py, which times the same updates (same scan,
+/// same poses, same parameters) through the Python module and prints both.
+void BM_TerrainMapperCycleScanFile(benchmark::State& state) {
+  const char* path = std::getenv("OFFROAD_BENCH_SCAN");
+  Cloud cloud;
+  if (path == nullptr || !read_kitti(path, cloud)) {
+    state.SkipWithError("set OFFROAD_BENCH_SCAN to a KITTI .bin scan (benchmarks/python/bench_update.py does)");
+    return;
+  }
+  run_cycle(state, cloud);
+}
+BENCHMARK(BM_TerrainMapperCycleScanFile)->Name("TerrainMapper/cycle/scan_file")->Unit(benchmark::kMillisecond);
+
 }  // namespace

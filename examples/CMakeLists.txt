@@ -90,3 +90,14 @@ if(OFFROAD_BUILD_TESTS)
   target_compile_definitions(offroad_test_tools PRIVATE "OFFROAD_REPLAY_EXE=\"$<TARGET_FILE:offroad_replay>\"")
   add_dependencies(offroad_test_tools offroad_replay)
 endif()
+
+# OFFROAD_BUILD_UNTESTED_EXAMPLES=OFF (CI's ASan build): what no test here runs leaves `all`, about
+# 190 s of clang -O0 + ASan compile (measured: soak 92 s, compose_your_own 82 s, hello 13 s);
+# the g++ build of CI still compiles them with warnings as errors, and `--target` builds them.
+if(NOT OFFROAD_BUILD_UNTESTED_EXAMPLES)
+  set_target_properties(offroad_hello offroad_compose_your_own PROPERTIES EXCLUDE_FROM_ALL ON)
+  if(NOT CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    set_target_properties(offroad_soak PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()
+

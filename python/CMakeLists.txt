@@ -37,6 +37,12 @@ file(GENERATE OUTPUT "${_offroad_parts_inc}" CONTENT "${_offroad_parts_text}")
 pybind11_add_module(offroad_python MODULE NO_EXTRAS src/module.cpp ${_offroad_part_sources})
 target_include_directories(offroad_python PRIVATE src "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_link_libraries(offroad_python PRIVATE offroad::offroad offroad_warnings)
+# CI's time: the module and its test programs are front-end heavy (pybind11, and the pipeline's
+# templates), and -O1 compiles them in about 0.7 x the time of -O3 (bind_pipeline.cpp: 55 s
+# against 77 s). The tests compare against C++ built with the same options, and against the tools
+# built at -O3; a user's build keeps the build type's options (empty by default).
+set(OFFROAD_PYTHON_OPTIONS "" CACHE STRING "Extra compile options of the Python module and its test programs")
+target_compile_options(offroad_python PRIVATE ${OFFROAD_PYTHON_OPTIONS})
 set(OFFROAD_PYTHON_PACKAGE_DIR "${PROJECT_BINARY_DIR}/python/offroad")
 set_target_properties(offroad_python PROPERTIES
   OUTPUT_NAME _offroad

@@ -28,6 +28,12 @@ offroad_ensure_packages() {
       clang) command -v clang++ >/dev/null 2>&1 || missing+=(clang) ;;
       clang-format) command -v clang-format >/dev/null 2>&1 || missing+=(clang-format) ;;
       libclang-rt-dev) compgen -G "/usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.asan*" >/dev/null || missing+=(libclang-rt-dev) ;;
+      pybind11-dev) [ -e /usr/include/pybind11/pybind11.h ] || missing+=(pybind11-dev) ;;
+      python3-dev) compgen -G "/usr/include/python3*/Python.h" >/dev/null || missing+=(python3-dev) ;;
+      # Debian's interpreter, which apt's python3-* packages serve (a python3 earlier on PATH,
+      # e.g. pyenv's, does not see them): the Python module is built and tested for this one.
+      python3-numpy | python3-pytest | python3-matplotlib)
+        /usr/bin/python3 -c "import ${pkg#python3-}" >/dev/null 2>&1 || missing+=("$pkg") ;;
       *) missing+=("$pkg") ;;
     esac
   done
@@ -48,6 +54,11 @@ offroad_ensure_packages() {
 # Picks Ninja when present (it is on the package list above), so builds use both cores well.
 offroad_generator_args() {
   if command -v ninja >/dev/null 2>&1; then echo "-G Ninja"; fi
+}
+
+# The Python module's packages (scripts/test builds and tests it; OFFROAD_PYTHON=OFF skips it).
+offroad_python_packages() {
+  echo pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
 }
 
 offroad_jobs() {

@@ -3,6 +3,7 @@ such a call, another keeps running Python. Measured as the other thread's longes
 stays far below the call's duration (with the GIL held it would be the whole call). The planning
 part checks AStarGrid.plan the same way (test_planning.py)."""
 
+import re
 import threading
 import time
 
@@ -40,26 +41,30 @@ def assert_releases_gil(call, what):
     assert stall < 0.5 * duration, what
 
 
-def big_cloud():
+def wide_cloud(count):
+    """`count` points over a 400 m square (the maps below cover it): enough work that one call
+    takes a few tenths of a second, long beside any scheduling gap of the other thread."""
     rng = np.random.default_rng(SEED)
     print(f"seed {SEED}")
-    points = rng.uniform(-25.0, 25.0, (3_000_000, 4)).astype(np.float32)
-    points[:, 2] = rng.uniform(-1.5, 1.0, len(points))
+    points = rng.uniform(-200.0, 200.0, (count, 3)).astype(np.float32)
+    points[:, 2] = rng.uniform(-1.5, 1.0, count)
     return points
 
 
 def test_terrain_mapper_update_releases_the_gil():
-    mapper = offroad.TerrainMapper(offroad.TerrainMapperParams())
-    points, pose = big_cloud(), np.eye(4)
+    params = offroad.TerrainMapperParams(scans=2)
+    params.grid.size_cells = 2048  # 410 m at 0.2 m
+    params.rasterizer.roi_radius_m = 200.0
+    mapper = offroad.TerrainMapper(params)
+    points, pose = wide_cloud(2_000_000), np.eye(4)
     mapper.update(points, pose)  # warm-up
     assert_releases_gil(lambda: mapper.update(points, pose), "TerrainMapper.update")
 
 
 def test_scan_rasterizer_releases_the_gil():
-    params = offroad.ScanRasterizerParams()
-    rasterizer = offroad.ScanRasterizer(params)
-    layers = offroad.ScanLayers(offroad.WrappingGridParams())
-    points, pose = big_cloud(), np.eye(4)
+    rasterizer = offroad.ScanRasterizer(offroad.ScanRasterizerParams(roi_radius_m=200.0))
+    layers = offroad.ScanLayers(offroad.WrappingGridParams(size_cells=2048))
+    points, pose = wide_cloud(6_000_000), np.eye(4)
     rasterizer.rasterize(points, pose, layers)
     assert_releases_gil(lambda: rasterizer.rasterize(points, pose, layers), "ScanRasterizer.rasterize")
 
@@ -75,3 +80,14 @@ def test_planar_fusion_batch_releases_the_gil():
     rows[:, 3] = 0.1  # omega, rad/s
     rows[:, 4] = rows[:, 7] = 1e-4  # covariance diagonal
     assert_releases_gil(lambda: fusion.add_batch(rows), "PlanarFusion.add_batch")
+
+
+def test_the_measurement_sees_a_call_that_holds_the_gil():
+    """The control: a C call that keeps the GIL (the regex engine backtracking) stalls the other
+    thread for nearly all of it, so the assertions above can fail."""
+    pattern = re.compile(r"(a|aa)*c")
+    subject = "a" * 30
+    duration, stall = longest_stall_during(lambda: pattern.match(subject))
+    print(f"regex: call {duration:.3f} s, longest stall of the other thread {stall:.4f} s")
+    assert duration > 0.05
+    assert stall > 0.5 * duration
