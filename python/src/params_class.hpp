@@ -53,7 +53,8 @@ py::class_<T> params_class(py::handle scope, const char* name, const char* doc) 
           "Defaults, with any field set by keyword (an unknown keyword raises TypeError).");
   cls.def("validate", &T::validate, "Raises InvalidParameter (a ValueError) naming the first bad field.");
   cls.def("__copy__", [](const T& self) { return T(self); });
-  cls.def("__deepcopy__", [](const T& self, const py::dict&) { return T(self); }, py::arg("memo"));
+  cls.def(
+      "__deepcopy__", [](const T& self, const py::dict&) { return T(self); }, py::arg("memo"));
   cls.def("__repr__", [](const py::object& self) { return fields_repr(self); });
   return cls;
 }
