@@ -20,6 +20,7 @@
 #include "offroad/mapping/scan_rasterizer.hpp"
 #include "params_class.hpp"
 #include "result_class.hpp"
+#include "terrain_mapper_class.hpp"
 
 namespace offroad::python {
 
@@ -231,14 +232,6 @@ void bind_rasterizer(py::module_& m) {
           "Releases the GIL.");
 }
 
-/// The mapper's layer accessors: read-only (N, N) views of its buffers that keep it alive.
-template <typename T>
-void def_layer(py::class_<Mapper>& cls, const char* name, const GridArray<T>& (Mapper::*layer)() const,
-               const char* doc) {
-  cls.def(
-      name, [layer](py::object self) { return grid_view((self.cast<const Mapper&>().*layer)(), self); }, doc);
-}
-
 void bind_fused_layers(py::module_& m) {
   auto layer = [](GridArray<float> FusedLayers::*field) {
     return [field](py::object self) { return grid_view(self.cast<const FusedLayers&>().*field, self); };
@@ -261,38 +254,7 @@ void bind_mapper(py::module_& m) {
                          "mapper's buffers, placed by geometry(), changed by the next update(). Not thread-safe.");
   cls.def(py::init<const TerrainMapperParams&>(), py::arg("params") = TerrainMapperParams{},
           "Raises InvalidParameter naming the field of a bad value.");
-  cls.def(
-      "update",
-      [](Mapper& self, const py::array& points, const py::array& sensor_to_world) {
-        return with_points(points, "points", [&](const auto& xyz) -> TerrainMapperStats {
-          const Eigen::Isometry3f pose = checked_pose<float>(sensor_to_world, "sensor_to_world");
-          py::gil_scoped_release release;
-          return self.update(xyz, pose);
-        });
-      },
-      py::arg("points"), py::arg("sensor_to_world"),
-      "One scan: points (N, 3) or (N, 4) float32 C-contiguous (metres, sensor frame; a 4th column is "
-      "ignored) and the 4 x 4 sensor-to-world pose. Returns a copy of TerrainMapperStats. Releases the GIL.");
-  cls.def(
-      "params", [](const Mapper& self) { return self.params(); }, "a copy of the parameters in use");
-  cls.def(
-      "stats", [](const Mapper& self) { return self.stats(); }, "a copy of what the last update() did");
-  cls.def(
-      "geometry", [](const Mapper& self) { return self.geometry(); }, "GridGeometry placing every layer (a copy)");
-  cls.def(
-      "scans_held", [](const Mapper& self) { return self.ring().scans_held(); },
-      "scans in the ring (ring().scans_held())");
-  cls.def("fused", &Mapper::fused, py::return_value_policy::reference_internal,
-          "FusedLayers: fused max / min height, certainty, obstacle (views)");
-  def_layer(cls, "height_filled", &Mapper::height_filled, "filled max height, m (NaN unsupported), float32 view");
-  def_layer(cls, "certainty_filled", &Mapper::certainty_filled, "filled certainty (0 unsupported), float32 view");
-  def_layer(cls, "slope", &Mapper::slope, "|grad H| of height_filled, m/m (NaN unknown), float32 view");
-  def_layer(cls, "gradient_x", &Mapper::gradient_x, "dH/dx (towards increasing ix), m/m, float32 view");
-  def_layer(cls, "gradient_y", &Mapper::gradient_y, "dH/dy (towards increasing iy, world +y), m/m, float32 view");
-  def_layer(cls, "step_height", &Mapper::step_height, "fused max - min height, m (NaN unobserved), float32 view");
-  def_layer(cls, "obstacle_mask", &Mapper::obstacle_mask, "obstacle flags given to the cost function, uint8 view");
-  def_layer(cls, "cost", &Mapper::cost, "inflated cost (inf = lethal), float32 view");
-  cls.def("clear", &Mapper::clear, "Forgets every scan; the layers become unknown.");
+  def_terrain_mapper_methods(cls);
 }
 
 /// Vector3f fields of BodyFilterParams as (x, y, z) tuples of floats.

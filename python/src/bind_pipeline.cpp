@@ -27,6 +27,7 @@
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "params_class.hpp"
 #include "pipeline_values.hpp"
+#include "terrain_mapper_class.hpp"
 
 // TerrainMapper owns a ring of move-only slots, but its implicit copy constructor is declared, so
 // pybind11 would instantiate a copy for every returned reference: tell it the truth.
@@ -254,15 +255,6 @@ void bind_plan_values(py::module_& m) {
       .def_readonly("counters", &T::counters, "PipelineCounters");
 }
 
-/// A read-only view method of one mapper layer (keeps the mapper alive).
-template <typename T>
-void def_layer(py::class_<WarthogTerrainMapper>& cls, const char* name,
-               const GridArray<T>& (WarthogTerrainMapper::*layer)() const, const char* doc) {
-  cls.def(
-      name, [layer](py::object self) { return grid_view((self.cast<const WarthogTerrainMapper&>().*layer)(), self); },
-      doc);
-}
-
 void bind_warthog_mapper(py::module_& m) {
   using M = WarthogTerrainMapper;
   py::class_<M> cls(m, "WarthogTerrainMapper",
@@ -277,37 +269,7 @@ void bind_warthog_mapper(py::module_& m) {
           }),
           py::arg_v("params", warthog_vlp32c_pipeline_params(), "warthog_vlp32c_pipeline_params()"),
           "params.mapper with the cost of params.cost_params(); raises InvalidParameter naming a bad field.");
-  cls.def(
-      "update",
-      [](M& self, const py::array& points, const py::array& sensor_to_world) {
-        return with_points(points, "points", [&](const auto& xyz) -> TerrainMapperStats {
-          const Eigen::Isometry3f pose = checked_pose<float>(sensor_to_world, "sensor_to_world");
-          py::gil_scoped_release release;
-          return self.update(xyz, pose);
-        });
-      },
-      py::arg("points"), py::arg("sensor_to_world"),
-      "One scan: (N, 3) or (N, 4) float32 points (sensor frame, m) and the 4 x 4 pose. Returns a copy of "
-      "TerrainMapperStats. Releases the GIL.");
-  cls.def(
-      "params", [](const M& self) { return self.params(); }, "a copy of the TerrainMapperParams in use");
-  cls.def(
-      "stats", [](const M& self) { return self.stats(); }, "a copy of what the last update() did");
-  cls.def(
-      "geometry", [](const M& self) { return self.geometry(); }, "GridGeometry placing every layer (a copy)");
-  cls.def(
-      "scans_held", [](const M& self) { return self.ring().scans_held(); }, "scans in the ring");
-  cls.def("fused", &M::fused, py::return_value_policy::reference_internal,
-          "FusedLayers: fused max / min height, certainty, obstacle (views)");
-  def_layer(cls, "height_filled", &M::height_filled, "filled max height, m (NaN unsupported), float32 view");
-  def_layer(cls, "certainty_filled", &M::certainty_filled, "filled certainty (0 unsupported), float32 view");
-  def_layer(cls, "slope", &M::slope, "|grad H| of height_filled, m/m (NaN unknown), float32 view");
-  def_layer(cls, "gradient_x", &M::gradient_x, "dH/dx (towards increasing ix), m/m, float32 view");
-  def_layer(cls, "gradient_y", &M::gradient_y, "dH/dy (towards increasing iy), m/m, float32 view");
-  def_layer(cls, "step_height", &M::step_height, "fused max - min height, m (NaN unobserved), float32 view");
-  def_layer(cls, "obstacle_mask", &M::obstacle_mask, "obstacle flags given to the cost function, uint8 view");
-  def_layer(cls, "cost", &M::cost, "inflated cost (inf = lethal), float32 view");
-  cls.def("clear", &M::clear, "Forgets every scan; the layers become unknown.");
+  def_terrain_mapper_methods(cls);
 }
 
 /// What both pipelines offer: their parameters, mapper, sampler, plan and telemetry.

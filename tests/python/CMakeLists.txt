@@ -51,5 +51,5 @@ function(offroad_add_pytest_needing name file)
 endfunction()
 # examples/python/ as a user runs them.
 offroad_add_pytest_needing(examples test_examples.py io mapping costmap evaluation)
-# The GIL released around mapping, rasterizing and fusing (planning's is in test_planning.py).
-offroad_add_pytest_needing(gil test_gil.py mapping estimation)
+# The GIL released around mapping, rasterizing, planning and fusing.
+offroad_add_pytest_needing(gil test_gil.py mapping planning estimation)

@@ -1,7 +1,7 @@
-"""The GIL is released around the calls that map, fuse and read: while one thread is inside
+"""The GIL is released around the calls that map, plan and fuse: while one thread is inside
 such a call, another keeps running Python. Measured as the other thread's longest stall, which
-stays far below the call's duration (with the GIL held it would be the whole call). The planning
-part checks AStarGrid.plan the same way (test_planning.py)."""
+stays far below the call's duration (with the GIL held it would be the whole call; the last test
+shows the measurement sees that)."""
 
 import re
 import threading
@@ -67,6 +67,15 @@ def test_scan_rasterizer_releases_the_gil():
     points, pose = wide_cloud(6_000_000), np.eye(4)
     rasterizer.rasterize(points, pose, layers)
     assert_releases_gil(lambda: rasterizer.rasterize(points, pose, layers), "ScanRasterizer.rasterize")
+
+
+def test_astar_plan_releases_the_gil():
+    costs = np.random.default_rng(SEED).uniform(0, 1, (1200, 1200)).astype(np.float32)
+    print(f"seed {SEED}")
+    g = offroad.GridGeometry.centred_on(0.0, 0.0, 1200, 1.0)
+    astar = offroad.AStarGrid(offroad.AStarGridParams(heuristic=offroad.AStarHeuristic.kZero))
+    astar.plan(costs, g, (0, 0), (1199, 1199))  # warm-up: allocation
+    assert_releases_gil(lambda: astar.plan(costs, g, (0, 0), (1199, 1199)), "AStarGrid.plan")
 
 
 def test_planar_fusion_batch_releases_the_gil():

@@ -4,8 +4,6 @@ maps also against the benchmark's published optimal lengths; errors as Python ex
 
 import math
 import re
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -265,32 +263,6 @@ def test_astar_result_arrays_are_read_only_views():
         r.cells[0, 0] = 5
     assert r.cells.base is not None  # a view of the result's own vector, no copy
     assert r.has_path() and offroad.to_string(r.status) == "reached"
-
-
-def test_astar_plan_releases_the_gil():
-    """While one thread plans, another keeps running Python: its longest stall stays far below
-    the plan's duration (with the GIL held it would be the whole plan)."""
-    costs = np.random.default_rng(SEED).uniform(0, 1, (1200, 1200)).astype(np.float32)
-    g = geometry_of(1200, 1200)
-    astar = offroad.AStarGrid(offroad.AStarGridParams(heuristic=offroad.AStarHeuristic.kZero))
-    astar.plan(costs, g, (0, 0), (1199, 1199))  # warm-up: allocation
-    durations = []
-
-    def plan():
-        t = time.perf_counter()
-        astar.plan(costs, g, (0, 0), (1199, 1199))
-        durations.append(time.perf_counter() - t)
-
-    worker = threading.Thread(target=plan)
-    last, longest_stall = time.perf_counter(), 0.0
-    worker.start()
-    while worker.is_alive():
-        now = time.perf_counter()
-        longest_stall, last = max(longest_stall, now - last), now
-    worker.join()
-    print(f"plan {durations[0]:.3f} s, longest stall of the other thread {longest_stall:.4f} s")
-    assert durations[0] > 0.05
-    assert longest_stall < 0.5 * durations[0]
 
 
 # ---------------------------------------------------------------------------------------------
