@@ -24,6 +24,7 @@
 
 #include "offroad/estimation/odometry_frame.hpp"
 #include "offroad/estimation/planar_fusion.hpp"
+#include "pyref_npy.hpp"
 
 namespace {
 
@@ -64,17 +65,7 @@ Table read_npy(const std::string& path) {
 }
 
 void write_npy(const std::string& path, const Table& t) {
-  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + std::to_string(t.rows) + ", " +
-                       std::to_string(t.cols) + "), }";
-  header.append(63 - (10 + header.size()) % 64, ' ');
-  header += '\n';
-  std::ofstream out(path, std::ios::binary);
-  out.write("\x93NUMPY\x01\x00", 8);
-  const char len[2] = {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
-  out.write(len, 2);
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(reinterpret_cast<const char*>(t.data.data()), static_cast<std::streamsize>(t.data.size() * sizeof(double)));
-  if (!out) throw std::runtime_error(path + ": write failed");
+  offroad::pyref::write_npy_float64(path, t.data.data(), t.rows, t.cols);
 }
 
 offroad::PlanarFusionParams params_from(char** argv) {

@@ -33,24 +33,13 @@
 #include "offroad/presets/warthog_vlp32c/params_file.hpp"
 #include "offroad/presets/warthog_vlp32c/pipeline.hpp"
 #include "offroad/presets/warthog_vlp32c/simulator.hpp"
+#include "pyref_npy.hpp"
 
 namespace {
 
-/// Writes `values` (rows x cols, row-major) as a float64 .npy (the header padded to 64 bytes, as
-/// numpy writes it): doubles keep every bit the test compares.
+/// Writes `values` (rows x cols, row-major) as a float64 .npy.
 void write_npy_f64(const std::string& path, const std::vector<double>& values, std::size_t cols) {
-  const std::size_t rows = cols == 0 ? 0 : values.size() / cols;
-  std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " +
-                     std::to_string(cols) + "), }";
-  dict.append((64 - (10 + dict.size() + 1) % 64) % 64, ' ');
-  dict += '\n';
-  std::ofstream out(path, std::ios::binary);
-  out.write("\x93NUMPY\x01\x00", 8);
-  const char length[2] = {static_cast<char>(dict.size() & 0xff), static_cast<char>(dict.size() >> 8)};
-  out.write(length, 2);
-  out.write(dict.data(), static_cast<std::streamsize>(dict.size()));
-  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(double)));
-  if (!out) throw offroad::Error(path + ": cannot write");
+  offroad::pyref::write_npy_float64(path, values.data(), cols == 0 ? 0 : values.size() / cols, cols);
 }
 
 /// One logged call into the pipeline, 12 numbers: kind, time, then the call's arguments.

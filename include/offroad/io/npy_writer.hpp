@@ -25,11 +25,12 @@
 
 namespace offroad {
 
-/// The complete .npy v1.0 header (magic through the final '\n') for a float32 array of shape
-/// (rows, cols); its length is a multiple of 64.
-inline std::string npy_header_float32(std::size_t rows, std::size_t cols) {
-  std::string dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " +
-                     std::to_string(cols) + "), }";
+/// The complete .npy v1.0 header (magic through the final '\n') for a C-order array of shape
+/// (rows, cols) whose elements numpy describes as `descr` (e.g. "<f4", "<f8"); its length is a
+/// multiple of 64.
+inline std::string npy_header(std::string_view descr, std::size_t rows, std::size_t cols) {
+  std::string dict = "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': (" +
+                     std::to_string(rows) + ", " + std::to_string(cols) + "), }";
   constexpr std::size_t kPreamble = 10;  // magic (6) + version (2) + header length (2)
   const std::size_t unpadded = kPreamble + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');
@@ -40,6 +41,9 @@ inline std::string npy_header_float32(std::size_t rows, std::size_t cols) {
   header += static_cast<char>((dict.size() >> 8) & 0xff);
   return header + dict;
 }
+
+/// The .npy v1.0 header of a float32 array of shape (rows, cols).
+inline std::string npy_header_float32(std::size_t rows, std::size_t cols) { return npy_header("<f4", rows, cols); }
 
 /// Writes rows x cols float32 values from `data` (row-major) to `path` as .npy.
 ///
